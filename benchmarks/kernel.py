@@ -12,7 +12,7 @@ Usage::
 
 ``--quick`` (the CI smoke test) runs 1e2 and 1e3 elements with few repeats; otherwise three
 interleaved rounds over all cases (``--rounds``), medians over all samples. ``--backend`` picks
-the element kernel (``numba``, ``numpy``, ``reference``; default: the element's default).
+the element kernel (``numba``, ``reference``; default: the element's default).
 """
 from __future__ import annotations
 
@@ -32,7 +32,7 @@ import petalsim as ps
 from petalsim.elements.kirchhoff import KirchhoffShell
 
 SIZES = (10, 32, 100, 316)          # n x n elements: ~1e2, 1e3, 1e4, 1e5
-QUADRATURES = ("full", "reduced")
+MEMBRANES = ("assumed", "compatible")
 
 
 def _laminate():
@@ -75,17 +75,17 @@ def _peak_bytes(fn) -> int:
         tracemalloc.stop()
 
 
-def _element(n: int, quadrature: str, backend: str | None) -> KirchhoffShell:
-    el = KirchhoffShell(ps.mesh.rectangle(1.0, 1.0, nx=n, ny=n), _laminate(), quadrature=quadrature)
+def _element(n: int, membrane: str, backend: str | None) -> KirchhoffShell:
+    el = KirchhoffShell(ps.mesh.rectangle(1.0, 1.0, nx=n, ny=n), _laminate(), membrane=membrane)
     if backend is not None:
         el._backend = backend
     return el
 
 
-def _case(n: int, quadrature: str, budget: float, min_rep: int, max_rep: int, backend) -> dict:
+def _case(n: int, membrane: str, budget: float, min_rep: int, max_rep: int, backend) -> dict:
     """One round of one case: setup time and the force / force+tangent timing samples."""
     t0 = time.perf_counter()
-    el = _element(n, quadrature, backend)
+    el = _element(n, membrane, backend)
     rng = np.random.default_rng(0)
     q = el.q_ref + 1e-2 * rng.standard_normal(el.n_dof)
     el.internal_force_and_tangent(q)          # pattern, caches, compilation (if any)
@@ -95,14 +95,14 @@ def _case(n: int, quadrature: str, budget: float, min_rep: int, max_rep: int, ba
             "tangent": _timings(lambda: el.internal_force_and_tangent(q), budget, min_rep, max_rep)}
 
 
-def _summary(n: int, quadrature: str, rounds: list[dict]) -> dict:
+def _summary(n: int, membrane: str, rounds: list[dict]) -> dict:
     """Medians over all samples of all rounds (rounds are interleaved over the cases, so a load
     change on the shared machine is spread over all of them)."""
     n_el = n * n
     t_f = float(np.median([t for r in rounds for t in r["force"]]))
     t_k = float(np.median([t for r in rounds for t in r["tangent"]]))
     return {
-        "n": n, "n_elements": n_el, "n_dof": rounds[0]["n_dof"], "quadrature": quadrature,
+        "n": n, "n_elements": n_el, "n_dof": rounds[0]["n_dof"], "membrane": membrane,
         "setup_s": rounds[0]["setup_s"], "rounds": len(rounds),
         "force_s": t_f, "force_samples": sum(len(r["force"]) for r in rounds), "force_el_per_s": n_el / t_f,
         "force_round_medians_s": [float(np.median(r["force"])) for r in rounds],
@@ -133,50 +133,50 @@ def _backend_name(backend) -> str:
 def run(quick: bool = False, backend: str | None = None, rounds: int | None = None) -> dict:
     """Run the benchmark; returns the JSON-ready record (also printed as a table).
 
-    ``backend`` (``"numba"``, ``"numpy"``, ``"reference"``) overrides the element's default kernel;
+    ``backend`` (``"numba"``, ``"reference"``) overrides the element's default kernel;
     ``rounds`` sweeps over all cases (default 3, 1 with ``quick``), medians over all samples.
     """
     sizes = SIZES[:2] if quick else SIZES
     budget, min_rep, max_rep = (0.3, 2, 5) if quick else (1.0, 3, 15)
     rounds = (1 if quick else 3) if rounds is None else int(rounds)
-    cases = [(quad, n) for quad in QUADRATURES for n in sizes]
+    cases = [(quad, n) for quad in MEMBRANES for n in sizes]
     samples: dict[tuple, list] = {c: [] for c in cases}
     skipped = []
     per_el: dict[str, float] = {}
     for k in range(rounds):
-        for quadrature, n in cases:
+        for membrane, n in cases:
             n_el = n * n
             if n_el >= 50_000 and k == 0:
-                need = per_el.get(quadrature, 0.0) * n_el
+                need = per_el.get(membrane, 0.0) * n_el
                 avail = _available_bytes()
-                if not per_el.get(quadrature) or need > 0.5 * avail:
-                    msg = (f"skipped {n_el} elements ({quadrature}): needs ~{need / 2**30:.1f} GiB "
+                if not per_el.get(membrane) or need > 0.5 * avail:
+                    msg = (f"skipped {n_el} elements ({membrane}): needs ~{need / 2**30:.1f} GiB "
                            f"(extrapolated), {avail / 2**30:.1f} GiB available")
                     print(msg)
-                    skipped.append({"n_elements": n_el, "quadrature": quadrature, "reason": msg})
-            if any(s["n_elements"] == n_el and s["quadrature"] == quadrature for s in skipped):
+                    skipped.append({"n_elements": n_el, "membrane": membrane, "reason": msg})
+            if any(s["n_elements"] == n_el and s["membrane"] == membrane for s in skipped):
                 continue
-            r = _case(n, quadrature, budget, min_rep, max_rep, backend)
+            r = _case(n, membrane, budget, min_rep, max_rep, backend)
             if n_el >= 5_000 and not quick and k == 0:
                 # peak memory of one tangent evaluation, extrapolated linearly to larger meshes
-                el = _element(n, quadrature, backend)
+                el = _element(n, membrane, backend)
                 r["peak_bytes_first_call"] = _peak_bytes(lambda: el.internal_force_and_tangent(el.q_ref))
-                per_el[quadrature] = 1.2 * r["peak_bytes_first_call"] / n_el
-            samples[(quadrature, n)].append(r)
-            print(f"  round {k + 1}/{rounds} {quadrature:8s} {n_el:7d} el: force {1e3 * np.median(r['force']):9.2f} ms"
+                per_el[membrane] = 1.2 * r["peak_bytes_first_call"] / n_el
+            samples[(membrane, n)].append(r)
+            print(f"  round {k + 1}/{rounds} {membrane:8s} {n_el:7d} el: force {1e3 * np.median(r['force']):9.2f} ms"
                   f"  force+tangent {1e3 * np.median(r['tangent']):9.2f} ms", flush=True)
     rows = []
-    for quadrature, n in cases:
-        if samples[(quadrature, n)]:
-            row = _summary(n, quadrature, samples[(quadrature, n)])
-            peak = samples[(quadrature, n)][0].get("peak_bytes_first_call")
+    for membrane, n in cases:
+        if samples[(membrane, n)]:
+            row = _summary(n, membrane, samples[(membrane, n)])
+            peak = samples[(membrane, n)][0].get("peak_bytes_first_call")
             if peak is not None:
                 row["peak_bytes_first_call"] = peak
             rows.append(row)
-    print(f"{'quadrature':10s} {'elements':>8s} {'force [el/s]':>13s} {'[ms]':>9s} "
+    print(f"{'membrane':10s} {'elements':>8s} {'force [el/s]':>13s} {'[ms]':>9s} "
           f"{'force+tangent [el/s]':>21s} {'[ms]':>9s}")
     for r in rows:
-        print(f"{r['quadrature']:10s} {r['n_elements']:8d} {r['force_el_per_s']:13.4g} {1e3 * r['force_s']:9.2f} "
+        print(f"{r['membrane']:10s} {r['n_elements']:8d} {r['force_el_per_s']:13.4g} {1e3 * r['force_s']:9.2f} "
               f"{r['tangent_el_per_s']:21.4g} {1e3 * r['tangent_s']:9.2f}")
     for s_ in skipped:
         print(s_["reason"])
@@ -197,7 +197,7 @@ def run(quick: bool = False, backend: str | None = None, rounds: int | None = No
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="1e2 and 1e3 elements, few repeats")
-    ap.add_argument("--backend", choices=("numba", "numpy", "reference"), default=None,
+    ap.add_argument("--backend", choices=("numba", "reference"), default=None,
                     help="element kernel (default: the element's default)")
     ap.add_argument("--rounds", type=int, default=None,
                     help="sweeps over all cases, interleaved (default 3; 1 with --quick)")

@@ -20,21 +20,29 @@ def _plate(nx=3, ny=2, h=2e-3, origin=(0.0, 0.0)):
     return mesh, ps.KirchhoffShell(mesh, lam)
 
 
-def test_damping_directional_derivative_matches_the_tangent():
+def test_shell_damping_is_kelvin_voigt_in_the_same_pass():
+    """The residual's shell force is f(q) + beta K_mat(q) v: at the stress-free reference that is
+    beta K v (stiffness proportional); on a stressed shell a rigid rotation rate gives no damping
+    force (the full tangent's geometric part would: a spurious torque)."""
     mesh, el = _plate()
     rng = np.random.default_rng(3)
     body = ShellBody("p", el, damping=1e-3)
     sh = _Shell(body, np.zeros(3))
-    sh.set_length(0.6)
+    v = rng.standard_normal(el.n_dof)
+    _, K0 = el.internal_force_and_tangent(el.q_ref)
+    got = sh.force(el.q_ref, v) - el.internal_force(el.q_ref)
+    assert np.abs(got - 1e-3 * (K0 @ v)).max() <= 1e-10 * np.abs(1e-3 * (K0 @ v)).max()
     q = el.q_ref + 2e-3 * rng.standard_normal(el.n_dof)           # strongly stressed
     w = np.array([0.4, -1.1, 0.7])
     rigid = np.cross(w, q.reshape(-1, 3))
     rigid[body.position_dofs[:, 0] // 3] = np.cross(w, q[body.position_dofs])
-    for v in (rng.standard_normal(el.n_dof), rigid.ravel(), 1e-9 * rng.standard_normal(el.n_dof)):
-        f, K = el.internal_force_and_tangent(q)
-        Kv = K @ v
-        got = (sh.force(q, v) - el.internal_force(q)) / sh.beta
-        assert np.abs(got - Kv).max() <= 1e-6 * np.abs(Kv).max()
+    f = el.internal_force(q)
+    _, K = el.internal_force_and_tangent(q)
+    d_rigid = sh.force(q, rigid.ravel()) - f
+    assert np.abs(d_rigid).max() < 1e-9 * 1e-3 * np.abs(K @ rigid.ravel()).max()
+    d = sh.force(q, v) - f
+    assert np.abs(d - el._evaluate(q, False, v, 1e-3, elastic=False, backend="reference")[0]).max() \
+        <= 1e-10 * np.abs(d).max()
     # zero velocity: the force alone, exactly
     assert np.array_equal(sh.force(q, np.zeros(el.n_dof)), el.internal_force(q))
 
@@ -71,8 +79,10 @@ def test_batched_constraints_and_residual_match_the_direct_evaluation():
     F[:, :3] -= g.mass[:, None] * model.g
     np.add.at(r0, g.idx, F)
     for sh in model.shells:
-        f, K = sh.body.element.internal_force_and_tangent(q[sh.sl])
-        r0[sh.sl] += sh.M @ a[sh.sl] + f - sh.fg + sh.beta * (K @ v[sh.sl])
+        el = sh.body.element
+        f = el._evaluate(q[sh.sl], False, backend="reference")[0]
+        fd = el.damping_force(q[sh.sl], v[sh.sl], sh.beta)
+        r0[sh.sl] += sh.M @ a[sh.sl] + f - sh.fg + fd
     phi0 = np.zeros(m)
     for c in model.constraints:
         val, jd, _ = c.evaluate(q[c.gdofs], t)

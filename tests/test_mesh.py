@@ -307,11 +307,12 @@ def test_petal_node_sets(k):
     assert np.abs(m.chart[s["rim_mid"][0]] - AP * d).max() < 1e-15
     assert np.abs(m.chart[s["hinge_mid"][0]] - apothem * d).max() < 1e-15
     assert abs(m.nodes[s["rim_mid"][0], 2] - AP ** 2 / (4 * F)) < 1e-15
-    # directions: plan-view radial unit vectors at the element centres
-    cen = m.chart[m.quads].mean(axis=1)
-    radial = cen / np.linalg.norm(cen, axis=1, keepdims=True)
-    assert np.abs(m.directions[:, :2] - radial).max() < 1e-15
-    assert np.abs(m.directions[:, 2]).max() == 0.0
+    # directions: the plan-view radial unit vector (the meridian) at any chart point
+    pts = np.random.default_rng(k).uniform(0.2, 0.4, (9, 2))
+    radial = pts / np.linalg.norm(pts, axis=1, keepdims=True)
+    d3 = m.direction_field(pts)
+    assert m.directions is None
+    assert np.abs(d3[:, :2] - radial).max() < 1e-15 and np.abs(d3[:, 2]).max() == 0.0
 
 
 @pytest.mark.parametrize("k", range(1, 8))
@@ -326,7 +327,7 @@ def test_petal_k_is_petal_0_rotated(k):
     Q2 = Q[:2, :2]
     assert np.abs(p0.chart @ Q2.T - pk.chart).max() < 1e-15
     assert np.abs(np.einsum("ab,nbk->nak", Q2, rot.gradients) - pk.gradients).max() < 1e-15
-    assert np.abs(rot.directions - pk.directions).max() < 1e-15
+    assert np.abs(rot.direction_field(p0.chart) - pk.direction_field(pk.chart)).max() < 1e-15
 
 
 @pytest.mark.parametrize("n", [2, 3, 6])
@@ -469,3 +470,38 @@ def test_rectangle_unchanged():
     assert np.abs(m.nodes[m.node_sets["u1"], 0] - 11.0).max() == 0.0
     assert np.abs(m.normals() - [0, 0, 1]).max() == 0.0
     assert abs(m.chart_areas().sum() - 10.0) < 1e-12
+
+
+@pytest.mark.parametrize("n, n_radial, ratio", [(2, 1, 1.0), (4, 3, 1.5), (8, 4, 1.2)])
+def test_octagon_ring_conforms_to_hub_and_octagon(n, n_radial, ratio):
+    """The center mirror's O-grid: hub nodes on the hub circle, edge nodes where
+    octagon_edge_points puts them (so petal hinge points are nodes of both meshes), radial lines,
+    counter-clockwise quads and the exact plan-view area of the octagon minus the hub polygon."""
+    rh = 0.03
+    m = M.paraboloid_octagon_ring(F, RC, rh, n, n_radial, ratio)
+    s = m.node_sets
+    assert m.n_elements == 8 * n * n_radial and m.n_nodes == 8 * n * (n_radial + 1)
+    assert np.allclose(np.linalg.norm(m.chart[s["hub"]], axis=1), rh, rtol=0, atol=1e-15)
+    for k in range(8):
+        np.testing.assert_allclose(m.chart[s[f"edge{k}"]], M.octagon_edge_points(RC, k, n), atol=1e-15)
+        if n % 2 == 0:    # JQ0 at the edge midpoint, on the direction 45 k deg
+            mid = m.chart[s[f"edge{k}"][n // 2]]
+            assert abs(math.atan2(mid[1], mid[0]) - math.radians(45 * k) + (2 * math.pi if k > 4 else 0)) < 1e-12
+    assert np.all(m.chart_areas() > 0)
+    hub = m.chart[s["hub"]]
+    hub_area = 0.5 * np.sum(hub[:, 0] * np.roll(hub[:, 1], -1) - np.roll(hub[:, 0], -1) * hub[:, 1])
+    octagon_area = 2 * math.sqrt(2) * RC ** 2
+    assert m.chart_areas().sum() == pytest.approx(octagon_area - hub_area, rel=1e-13)
+    # every ray from hub to edge is radial
+    ids = np.arange(m.n_nodes).reshape(n_radial + 1, 8 * n)
+    ang = np.arctan2(m.chart[ids, 1], m.chart[ids, 0])
+    assert np.abs(np.ptp(np.unwrap(ang, axis=0), axis=0)).max() < 1e-12
+    assert np.abs(m.nodes[:, 2] - (m.chart ** 2).sum(1) / (4 * F)).max() < 1e-15
+
+
+def test_graded_lines_nest_under_refinement():
+    t = M.graded(3, 1.69)
+    t2 = M.graded(6, 1.3)
+    np.testing.assert_allclose(t2[::2], t, atol=1e-15)
+    np.testing.assert_allclose(np.diff(t)[1:] / np.diff(t)[:-1], 1.69, rtol=1e-12)
+    np.testing.assert_allclose(M.graded(4, 1.0), [0, 0.25, 0.5, 0.75, 1.0])

@@ -50,8 +50,10 @@ def test_cantilever_tip_moment_gives_linear_bending_stresses():
     model.clamp(mesh.nodes_where(lambda p: np.isclose(p[:, 0], 0.0)))
     tip = mesh.nodes_where(lambda p: np.isclose(p[:, 0], 1.0))
     # a tip couple from two opposite forces on the slope coordinates is not available: use the
-    # linear solution of a tip shear and check at the root, where M = P L
-    P = 1.0
+    # linear solution of a tip shear and check at the root, where M = P L; the load is small
+    # because the strains are recovered with the full (nonlinear) measures: P = 1 N would give a
+    # 7 cm tip deflection, whose slope squared is a membrane strain of the order of the bending one
+    P = 1e-3
     model.add_force(tip, (0.0, 0.0, P / len(tip)))
     q = model.solve_linear()
     s = model.ply_stresses(q, (-1.0, 0.0))[0, 0]             # first element, x = 0 edge

@@ -115,9 +115,15 @@ BAD = [
     ({"geometry": {"apperture_radius": 500}}, ["geometry.apperture_radius", "unknown key", "aperture_radius"]),
     ({"colour": "red"}, ["colour", "unknown key"]),
     ({"support": "floating"}, ["support", "'floating'", "'free-floating'"]),
-    ({"mesh": {"petal_n_circ": 8}}, ["mesh.petal_n_circ", "mesh.center_n = 4", "8"]),
-    ({"mesh": {"center_n": 3, "petal_n_circ": 3}}, ["mesh.center_n", "even", "3"]),
-    ({"mesh": {"quadrature": "gauss"}}, ["mesh.quadrature", "'gauss'", "'full', 'reduced'"]),
+    ({"mesh": {"petal_n_circ": 6}}, ["geometry.hinge_fractions", "mesh.petal_n_circ = 1.5", "multiple of 4"]),
+    ({"mesh": {"petal_n_circ": 5}}, ["mesh.petal_n_circ", "even", "5"]),
+    ({"mesh": {"center_n": 3}}, ["mesh.center_n", "even", "3"]),
+    ({"mesh": {"quadrature": "full"}}, ["mesh.quadrature", "integer", "'full'"]),
+    ({"mesh": {"quadrature": 9}}, ["mesh.quadrature", "[2, 8]", "9"]),
+    ({"mesh": {"membrane": "mixed"}}, ["mesh.membrane", "'mixed'", "'assumed', 'compatible'"]),
+    ({"mesh": {"membrane_stabilization": 0}}, ["mesh.membrane_stabilization", "(0, 1]"]),
+    ({"mesh": {"petal_ratio": 0.5}}, ["mesh.petal_ratio", "[1, 4]", "0.5"]),
+    ({"geometry": {"hub_radius": 200}}, ["geometry.hub_radius", "apothem", "200 mm"]),
     ({"servo": {"law": "table"}}, ["servo.table", "required", "law = 'table'"]),
     ({"servo": {"law": "sine"}}, ["servo.law", "'sine'", "'cycloidal'"]),
     ({"servo": {"law": "table", "table": [[0, 85], [2, 40], [1, 0]]}}, ["servo.table[2]", "increasing", "1 s"]),
@@ -147,8 +153,8 @@ def test_bad_scenarios_name_the_field_value_and_rule(overrides, needles):
 
 def test_direct_construction_is_validated_too():
     s = Scenario()
-    with pytest.raises(InputError, match=r"^mesh\.petal_n_circ: must equal"):
-        dataclasses.replace(s, mesh=MeshSpec(petal_n_circ=8))
+    with pytest.raises(InputError, match=r"^mesh\.petal_n_circ: must be even"):
+        dataclasses.replace(s, mesh=MeshSpec(petal_n_circ=7))
 
 
 def test_invalid_toml_and_missing_file(tmp_path):
@@ -168,7 +174,8 @@ CUSTOM = {
     "laminate": {"material": "custom", "n_plies": 8, "ply_angles": [0, 45, -45, 90, 90, -45, 45, 0],
                  "custom": {"E1": 1810, "E2": 103, "G12": 71.7, "G13": 71.7, "G23": 37.8,
                             "nu12": 0.28, "density": "1.65 g/cm^3"}},
-    "mesh": {"center_n": 8, "petal_n_radial": 6, "petal_n_circ": 8, "quadrature": "reduced"},
+    "mesh": {"center_n": 8, "petal_n_radial": 5, "petal_n_circ": 4, "quadrature": 3,
+             "membrane": "compatible", "petal_ratio": 1.7},
     "petals": {"A1": {"drive": "elastic", "fold_angle": 80.3}, "A5": {"drive": "servo", "start_time": 0.7},
                "A2": {"fold": "forward"}},
     "elastic": {"stiffness": 31.7, "free_angle_offset": 12.5, "latch": False},

@@ -39,9 +39,9 @@ def test_acm_nodality():
     np.testing.assert_allclose(acm.shape(xi)[:, 0::3].sum(axis=1), 1.0, atol=1e-13)  # partition of unity
 
 
-@pytest.mark.parametrize("quadrature", ["full", "reduced"])
-def test_tangent_matches_finite_differences(curved_mesh, laminate, quadrature):
-    el = KirchhoffShell(curved_mesh, laminate, quadrature=quadrature)
+@pytest.mark.parametrize("membrane", ["assumed", "compatible"])
+def test_tangent_matches_finite_differences(curved_mesh, laminate, membrane):
+    el = KirchhoffShell(curved_mesh, laminate, membrane=membrane)
     rng = np.random.default_rng(0)
     q = el.q_ref + 0.05 * rng.standard_normal(el.n_dof)
     f, K = el.internal_force_and_tangent(q)
@@ -101,3 +101,76 @@ def test_mass_matrix_gives_mass_and_inertia(curved_mesh, laminate):
     assert el.mass == pytest.approx(laminate.areal_density * area, rel=1e-3)
     M = el.mass_matrix
     assert abs(M - M.T).max() < 1e-14 * abs(M).max()
+
+
+def test_affine_basis_nodality_and_parallelogram_equivalence():
+    """Each element's functions interpolate their own nodal functional (value, d/du, d/dv) and
+    no other; on a parallelogram they are the parent-square ACM functions mapped affinely."""
+    corners = np.array([[[0.0, 0.0], [2.0, 0.3], [2.4, 1.5], [0.1, 1.1]],      # general quad
+                        [[0.0, 0.0], [2.0, 0.5], [2.3, 1.5], [0.3, 1.0]]])     # parallelogram
+    basis = acm.AffineBasis(corners)
+    s = basis.local(corners)
+    rows = basis.rows_at(s, acm.ROWS[:3])                       # (2, 4 corners, 3, 12)
+    for e in range(2):
+        F = np.concatenate([rows[e, i] for i in range(4)])       # functional x function
+        np.testing.assert_allclose(F, np.eye(12), atol=1e-12)
+    xi = np.random.default_rng(2).uniform(-1, 1, (7, 2))
+    x, _ = basis.chart_points(xi)
+    val = basis.rows_at(basis.local(x), [(0, 0)])[1, :, 0]       # parallelogram: values
+    J = basis.J0[1]                                              # d(u, v)/d(xi, eta), constant
+    T = np.zeros((12, 12))                                       # chart -> parent functionals
+    for i in range(4):
+        T[3 * i, 3 * i] = 1.0
+        T[3 * i + 1:3 * i + 3, 3 * i + 1:3 * i + 3] = J.T        # d/dxi_b = sum_a J[a, b] d/du_a
+    assert abs(J[0, 1] - J[1, 0]) > 0.05                         # a test that sees a transpose
+    np.testing.assert_allclose(acm.shape(xi) @ T, val, atol=1e-12)
+
+
+@pytest.mark.parametrize("membrane", ["assumed", "compatible"])
+@pytest.mark.parametrize("mesh_name", ["1x1", "16x1", "4x4", "petal 2x2", "O-grid 2x1"])
+def test_free_patch_has_exactly_the_six_rigid_modes(membrane, mesh_name):
+    """No spurious zero-energy modes, also for the assumed membrane on a single element and on a
+    strip (without stabilization a 16 x 1 strip would have 57 in-plane mechanisms)."""
+    meshes = {"1x1": lambda: ps.mesh.rectangle(1.0, 1.0, 1, 1),
+              "16x1": lambda: ps.mesh.rectangle(10.0, 1.0, 16, 1),
+              "4x4": lambda: ps.mesh.rectangle(1.0, 1.0, 4, 4),
+              "petal 2x2": lambda: ps.mesh.paraboloid_petal(1.0, 0.175, 0.5, 2, 2),
+              "O-grid 2x1": lambda: ps.mesh.paraboloid_octagon_ring(1.0, 0.175, 0.03, 2, 1)}
+    lam = ps.Laminate.isotropic(E=7e10, nu=0.3, density=2700.0, thickness=0.002)
+    el = KirchhoffShell(meshes[mesh_name](), lam, membrane=membrane)
+    _, K = el.internal_force_and_tangent(el.q_ref)
+    w = np.linalg.eigvalsh(K.toarray())
+    assert int(np.sum(w < 1e-10 * w.max())) == 6
+
+
+def test_fibre_direction_follows_the_meridian_at_every_point():
+    """On a petal the laminate's 0-degree direction is the local meridian at each quadrature
+    point (not one direction per element)."""
+    mesh = ps.mesh.paraboloid_petal(1.0, 0.175, 0.5, 2, 2)
+    el = KirchhoffShell(mesh, ps.Laminate.isotropic(E=1e9, nu=0.3, density=1.0, thickness=1e-3))
+    rule = el.surface_rule(4)
+    e1 = el.frames[..., 0]                                      # (n_el, nq, 3)
+    radial = np.concatenate([rule.chart, np.zeros(rule.chart.shape[:-1] + (1,))], -1)
+    # the meridian of z = r^2/4f: the radial direction lifted onto the tangent plane
+    t = radial / np.linalg.norm(radial, axis=-1, keepdims=True)
+    r = np.linalg.norm(rule.chart, axis=-1, keepdims=True)
+    t = t + (r / 2.0) * np.array([0.0, 0.0, 1.0])
+    t /= np.linalg.norm(t, axis=-1, keepdims=True)
+    np.testing.assert_allclose(np.abs(np.sum(e1 * t, -1)), 1.0, atol=1e-12)
+    assert np.ptp(np.arctan2(e1[0, :, 1], e1[0, :, 0])) > np.radians(1.0)   # varies in an element
+
+
+def test_distorted_and_inverted_elements_are_refused():
+    lam = ps.Laminate.isotropic(E=1e9, nu=0.3, density=1.0, thickness=1e-3)
+    good = ps.mesh.rectangle(1.0, 1.0, 1, 1)
+    flipped = ps.ShellMesh(good.nodes, good.chart, good.gradients, good.quads[:, ::-1])
+    with pytest.raises(ps.InputError, match="inverted|degenerate"):
+        KirchhoffShell(flipped, lam)
+    chart = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1e-9], [0.0, 1e-9]])
+    flat = ps.mesh.from_chart(chart, [[0, 1, 2, 3]], lambda U, V: (
+        np.column_stack([U, V, 0 * U]), np.tile([1.0, 0, 0], (len(U), 1)), np.tile([0, 1.0, 0], (len(U), 1))))
+    with pytest.raises(ps.InputError, match="element 0"):
+        KirchhoffShell(flat, lam)
+    for bad in ({"quadrature": "reduced"}, {"membrane": "mixed"}, {"stabilization": 0.0}):
+        with pytest.raises(ps.InputError, match=next(iter(bad))):
+            KirchhoffShell(good, lam, **bad)

@@ -21,8 +21,11 @@ sub-mirror). The surface maps they use (``*_surface``) are public, exact and ana
 
 Array conventions: ``nodes (n_nodes, 3)`` [m], ``chart (n_nodes, 2)`` [chart units, usually m],
 ``gradients (n_nodes, 2, 3)`` [m per chart unit], ``quads (n_el, 4)`` counter-clockwise in the
-chart (so the surface normal is ``dR/du x dR/dv``), ``directions (n_el, 3)`` the laminate's
-reference (0-degree) direction per element, projected on the tangent plane by the element.
+chart (so the surface normal is ``dR/du x dR/dv``). The laminate's reference (0-degree)
+direction is ``direction_field(uv (n, 2)) -> (n, 3)``, a function of the chart evaluated by the
+element at every quadrature point (for a petal: the local meridian), or ``directions (n_el, 3)``,
+one per element, or by default the chart's u direction; the element projects it on the tangent
+plane.
 """
 from __future__ import annotations
 
@@ -46,6 +49,7 @@ class ShellMesh:
     quads: np.ndarray
     node_sets: dict = field(default_factory=dict)
     directions: np.ndarray | None = None
+    direction_field: Callable[[np.ndarray], np.ndarray] | None = None
 
     def __post_init__(self):
         nodes = np.asarray(self.nodes, dtype=float)
@@ -74,6 +78,8 @@ class ShellMesh:
         if self.directions is not None:
             d = np.broadcast_to(np.asarray(self.directions, dtype=float), (quads.shape[0], 3)).copy()
             object.__setattr__(self, "directions", d)
+        if self.direction_field is not None and not callable(self.direction_field):
+            raise InputError("mesh.direction_field: expected a function of chart points (n, 2) -> (n, 3)")
 
     @property
     def n_nodes(self) -> int:
@@ -100,11 +106,20 @@ class ShellMesh:
         Q = np.eye(3) if rotation is None else np.asarray(rotation, dtype=float)
         t = np.asarray(translation, dtype=float)
         dirs = None if self.directions is None else self.directions @ Q.T
+        field_ = None
+        if self.direction_field is not None:
+            def field_(uv, f=self.direction_field, Q=Q):
+                return np.asarray(f(uv)) @ Q.T
         return ShellMesh(self.nodes @ Q.T + t, self.chart, self.gradients @ Q.T, self.quads,
-                         self.node_sets, dirs)
+                         self.node_sets, dirs, field_)
 
     def with_directions(self, directions) -> "ShellMesh":
-        """The same mesh with a laminate reference direction per element ``(n_el, 3)`` or one ``(3,)``."""
+        """The same mesh with a laminate reference direction: a function of the chart points
+        ``(n, 2) -> (n, 3)`` (evaluated at every quadrature point), one direction per element
+        ``(n_el, 3)`` or one for all ``(3,)``."""
+        if callable(directions):
+            return ShellMesh(self.nodes, self.chart, self.gradients, self.quads, self.node_sets,
+                             None, directions)
         return ShellMesh(self.nodes, self.chart, self.gradients, self.quads, self.node_sets, directions)
 
     def normals(self) -> np.ndarray:
@@ -495,8 +510,72 @@ def paraboloid_octagon(focal_length: float, circum_radius: float, n: int) -> She
                       directions=np.array([1.0, 0.0, 0.0]))
 
 
+def graded(n: int, ratio: float = 1.0) -> np.ndarray:
+    """``n + 1`` parameters from 0 to 1 whose steps grow geometrically by ``ratio`` (1: equal).
+
+    Refining a graded line by splitting every step in two gives ``graded(2 n, sqrt(ratio))``, whose
+    even points are those of ``graded(n, ratio)``: nested meshes for convergence studies."""
+    n = _count("n", n)
+    r = require_positive("ratio", ratio)
+    i = np.arange(n + 1)
+    if abs(r - 1.0) < 1e-12:
+        return i / n
+    t = np.expm1(i * np.log(r)) / np.expm1(n * np.log(r))
+    t[-1] = 1.0
+    return t
+
+
+def paraboloid_octagon_ring(focal_length: float, circum_radius: float, hub_radius: float,
+                            n: int, n_radial: int, ratio: float = 1.0) -> ShellMesh:
+    """The F-DST center mirror on its hub: the regular octagon minus the hub disk, in plan view
+    lifted onto ``z = r^2 / (4 f)`` (an O-grid).
+
+    Octagon as :func:`paraboloid_octagon` (circumradius ``circum_radius``, edge ``k`` centred on
+    ``45 k`` degrees, ``n`` equal segments per edge, the nodes placed by
+    :func:`octagon_edge_points`); the inner boundary is the hub circle ``r = hub_radius`` (the mesh
+    conforms to it). Each of the ``8 n`` edge nodes is joined to the hub circle by a radial line
+    divided into ``n_radial`` steps growing by ``ratio`` outward (:func:`graded`), so the elements
+    are trapezoids with radial sides, ``8 n n_radial`` of them. Chart = plan view ``(x, y)`` [m];
+    normal upward. Node ``j + 8 n i`` is on ring ``i`` (0 = hub) and ray ``j`` (counter-clockwise
+    from vertex 7 at -22.5 degrees). Node sets: ``hub`` (ring 0, ordered counter-clockwise),
+    ``edge0``..``edge7`` (``n + 1`` nodes, vertex ``k - 1`` first; for even ``n`` the midpoint,
+    the hinge joint JQ0 of edge k, is ``edge{k}[n // 2]``), ``vertices`` (vertex ``j`` at
+    ``22.5 + 45 j`` degrees) and ``boundary`` (the octagon, from vertex 7). Laminate reference
+    direction: +x.
+    """
+    f = require_positive("focal_length", focal_length)
+    rc = require_positive("circum_radius", circum_radius)
+    rh = require_positive("hub_radius", hub_radius)
+    if rh >= 0.9 * rc * np.cos(np.pi / 8):
+        raise InputError(f"hub_radius: must be below 0.9 x the octagon's apothem "
+                         f"({0.9 * rc * np.cos(np.pi / 8):.4g} m), got {hub_radius!r}")
+    n, n_radial = _count("n", n), _count("n_radial", n_radial)
+    E = np.vstack([octagon_edge_points(rc, k, n)[:-1] for k in range(8)])      # (8 n, 2) rays
+    H = rh * E / np.linalg.norm(E, axis=1, keepdims=True)
+    t = graded(n_radial, ratio)
+    chart = ((1.0 - t)[:, None, None] * H[None] + t[:, None, None] * E[None]).reshape(-1, 2)
+    m = 8 * n
+    ids = np.arange((n_radial + 1) * m).reshape(n_radial + 1, m)
+    nxt = np.roll(ids, -1, axis=1)
+    quads = np.column_stack([ids[:-1].ravel(), ids[1:].ravel(), nxt[1:].ravel(), nxt[:-1].ravel()])
+    rim = ids[-1]
+    sets = {"hub": ids[0].copy(), "boundary": rim.copy()}
+    for k in range(8):
+        sets[f"edge{k}"] = rim[(k * n + np.arange(n + 1)) % m]
+    sets["vertices"] = np.array([sets[f"edge{j}"][-1] for j in range(8)])
+    return from_chart(chart, quads, paraboloid_surface(f), sets, directions=np.array([1.0, 0.0, 0.0]))
+
+
+def meridian_directions(uv: np.ndarray) -> np.ndarray:
+    """Plan-view radial unit vectors ``(n, 3)`` at chart points ``uv (n, 2)``: the meridian of a
+    surface of revolution about z in the plan-view chart (a petal's 0-degree ply direction)."""
+    uv = np.asarray(uv, dtype=float)
+    r = np.linalg.norm(uv, axis=1, keepdims=True)
+    return np.column_stack([uv / np.where(r > 0, r, 1.0), np.zeros(len(uv))])
+
+
 def paraboloid_petal(focal_length: float, circum_radius: float, aperture_radius: float,
-                     n_radial: int, n_circ: int, k: int = 0) -> ShellMesh:
+                     n_radial: int, n_circ: int, k: int = 0, ratio: float = 1.0) -> ShellMesh:
     """Petal A_{k+1} of the F-DST: between octagon edge ``k`` and the rim, on ``z = r^2/(4f)``.
 
     Plan-view region bounded by octagon edge ``k`` (see :func:`paraboloid_octagon`), the rim
@@ -505,15 +584,16 @@ def paraboloid_petal(focal_length: float, circum_radius: float, aperture_radius:
 
     Structured grid: hinge point ``E_j`` (equally spaced on the edge, :func:`octagon_edge_points`)
     and rim point ``A_j`` (equally spaced in angle), j = 0..n_circ, joined by straight lines
-    divided into ``n_radial`` equal parts (exactly radial for the two sides and the middle line).
+    divided into ``n_radial`` parts that grow by ``ratio`` from the hinge outward (:func:`graded`;
+    1 = equal parts; exactly radial for the two sides and the middle line).
     Node ``i + (n_radial + 1) j`` is the i-th point from the hinge on line j. ``n_circ`` must be
     even. Node sets: ``hinge_edge`` and ``rim`` (ordered counter-clockwise, side0 first),
     ``side0`` (angle ``45 k - 22.5``) and ``side1`` (``45 k + 22.5``) ordered hinge to rim,
     ``rim_mid`` (the rim node on the petal axis, Q0 for k = 0), ``hinge_mid`` (the hinge-edge
     midpoint, JQ0 for k = 0), plus ``u0/u1/v0/v1/corners`` as in :func:`structured`.
-    ``directions`` = plan-view radial unit vector at each element centre (ply angles are measured
-    from the meridian). Hinge nodes coincide with the octagon's ``edge{k}`` nodes when
-    ``n_circ`` equals the octagon's ``n``.
+    The laminate reference direction is the local meridian at every point
+    (:func:`meridian_directions`: ply angles are measured from it). Hinge nodes coincide with the
+    octagon's ``edge{k}`` nodes when ``n_circ`` equals the octagon's ``n``.
     """
     f = require_positive("focal_length", focal_length)
     rc = require_positive("circum_radius", circum_radius)
@@ -527,16 +607,15 @@ def paraboloid_petal(focal_length: float, circum_radius: float, aperture_radius:
     E = octagon_edge_points(rc, k, n_circ)                                  # (nc+1, 2)
     phi = np.radians(45.0 * k - 22.5) + np.radians(45.0) * np.arange(n_circ + 1) / n_circ
     A = a * np.column_stack([np.cos(phi), np.sin(phi)])
-    t = (np.arange(n_radial + 1) / n_radial)[None, :, None]
+    t = graded(n_radial, ratio)[None, :, None]
     P = (1.0 - t) * E[:, None, :] + t * A[:, None, :]                       # (nc+1, nr+1, 2)
     chart = P.reshape(-1, 2)
     ids = np.arange(chart.shape[0]).reshape(n_circ + 1, n_radial + 1)
     quads = _grid_quads(ids)
-    c = chart[quads].mean(axis=1)
-    dirs = np.column_stack([c / np.linalg.norm(c, axis=1, keepdims=True), np.zeros(len(c))])
     mid = n_circ // 2
     sets = {"u0": ids[:, 0], "u1": ids[:, -1], "v0": ids[0, :], "v1": ids[-1, :],
             "corners": np.array([ids[0, 0], ids[0, -1], ids[-1, -1], ids[-1, 0]]),
             "hinge_edge": ids[:, 0], "rim": ids[:, -1], "side0": ids[0, :], "side1": ids[-1, :],
             "rim_mid": np.array([ids[mid, -1]]), "hinge_mid": np.array([ids[mid, 0]])}
-    return from_chart(chart, quads, paraboloid_surface(f), sets, dirs)
+    mesh = from_chart(chart, quads, paraboloid_surface(f), sets)
+    return mesh.with_directions(meridian_directions)

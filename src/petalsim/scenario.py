@@ -122,12 +122,18 @@ class Geometry:
                                 doc="length of the rigid shaft from the mirror vertex to the satellite, along the optical axis")
     satellite_edge: float = param(_q(100, "mm"), unit="mm", check=POSITIVE,
                                   doc="edge of the satellite body (a rigid uniform cube)")
+    hub_radius: float = param(_q(30, "mm"), unit="mm", check=POSITIVE,
+                              doc="plan-view radius of the rigid hub (the shaft's flange) bonded to the back of the center mirror: every shell point within it moves rigidly with the shaft (assumed)")
 
     def _check(self, path):
         if not 0.5 * self.center_circumdiameter < self.aperture_radius:
             raise InputError(f"{path}.center_circumdiameter: must be < 2 x {path}.aperture_radius = "
                              f"{_show(2 * self.aperture_radius, 'mm')} (the center mirror must lie inside "
                              f"the aperture), got {_show(self.center_circumdiameter, 'mm')}")
+        apothem = 0.5 * self.center_circumdiameter * math.cos(math.pi / 8)
+        if not self.hub_radius < 0.9 * apothem:
+            raise InputError(f"{path}.hub_radius: must be < 0.9 x the center octagon's apothem = "
+                             f"{_show(0.9 * apothem, 'mm')}, got {_show(self.hub_radius, 'mm')}")
         a, b = self.hinge_fractions
         if not a < b:
             raise InputError(f"{path}.hinge_fractions: must be increasing, got [{a:g}, {b:g}]")
@@ -139,9 +145,12 @@ class Mass:
     satellite: float = param(1.33, unit="kg", check=POSITIVE,
                              doc="mass of the satellite body, uniform cube (assumed: a 1U CubeSat)")
     shaft: float = param(0.05, unit="kg", check=NON_NEGATIVE, doc="mass of the connecting shaft (assumed)")
-    hinge_bracket: float = param(0.005, unit="kg", check=POSITIVE,
+    hinge_bracket: float = param(2e-4, unit="kg", check=POSITIVE,
                                  doc="mass of each rigid hinge bracket (two per petal, bonded along the hinge "
-                                     "edge between the hinge points of the petal and of the center mirror; assumed)")
+                                     "edge between the hinge points of the petal and of the center mirror); the "
+                                     "paper's hinges are massless, so small by default (assumed)")
+    hub: float = param(0.0, unit="kg", check=NON_NEGATIVE,
+                       doc="mass of the hub flange, a uniform disk of geometry.hub_radius at the mirror vertex (assumed: massless, like the paper's mount; the shell inside the hub is counted with the mirror)")
 
 
 @dataclass(frozen=True)
@@ -177,7 +186,7 @@ class LaminateSpec:
     center_reference_angle: float = param(0.0, unit="deg", check=Range(-180.0, 180.0),
                                           doc="ply reference direction on the center octagon, angle from the x axis about z (assumed: the x axis)")
     structural_damping: float = param(1e-4, unit="s", check=NON_NEGATIVE,
-                                      doc="stiffness-proportional (Rayleigh beta) damping of the shells")
+                                      doc="Kelvin-Voigt structural damping beta of the shells: resultants beta ABD (strain rates); for small vibrations stiffness proportional, modal damping ratio beta omega / 2")
 
     def _check(self, path):
         if self.material == "custom" and self.custom is None:
@@ -208,18 +217,27 @@ class LaminateSpec:
 @dataclass(frozen=True)
 class MeshSpec:
     """Shell mesh density per sub-mirror and shell options."""
-    center_n: int = param(4, check=Range(2.0), doc="subdivisions per octagon edge of the center mirror (4 kites of n x n quads); even")
-    petal_n_radial: int = param(4, check=Range(1.0), doc="petal subdivisions from hinge edge to rim")
-    petal_n_circ: int = param(4, check=Range(2.0), doc="petal subdivisions along the hinge edge; must equal center_n (the hinge nodes are shared)")
-    quadrature: str = param("full", check=Choice(("full", "reduced")), doc="shell in-plane quadrature rule")
+    center_n: int = param(4, check=Range(2.0), doc="center mirror: subdivisions per octagon edge (an O-grid of 8 x center_n radial lines from the hub circle to the octagon); even")
+    center_n_radial: int = param(4, check=Range(1.0), doc="center mirror: subdivisions from the hub circle to the octagon edge")
+    center_ratio: float = param(1.5, unit="1", check=Range(1.0, 4.0),
+                                doc="center mirror: growth ratio of consecutive radial steps from the hub outward (1 = equal steps)")
+    petal_n_radial: int = param(6, check=Range(1.0), doc="petal subdivisions from hinge edge to rim")
+    petal_n_circ: int = param(8, check=Range(2.0), doc="petal subdivisions along the hinge edge; even")
+    petal_ratio: float = param(1.3, unit="1", check=Range(1.0, 4.0),
+                               doc="petal: growth ratio of consecutive radial steps from the hinge edge to the rim (1 = equal steps)")
+    quadrature: int = param(4, check=Range(2.0, 8.0), doc="shell quadrature: n x n Gauss points per element")
+    membrane: str = param("assumed", check=Choice(("assumed", "compatible")),
+                          doc="shell membrane strains: assumed (a linear field per element plus a stabilizing share of the compatible strain: free of membrane locking) or compatible (pointwise; locks on coarse curved meshes)")
+    membrane_stabilization: float = param(0.1, unit="1", check=Range(0.0, 1.0, lo_open=True),
+                                          doc="share of the compatible membrane strain kept by the assumed membrane (scales the stiffness of the would-be in-plane mechanisms by its square)")
 
     def _check(self, path):
         if self.center_n % 2:
             raise InputError(f"{path}.center_n: must be even (so that the hinge joint JQ0, the edge "
                              f"midpoint, is a node), got {self.center_n}")
-        if self.petal_n_circ != self.center_n:
-            raise InputError(f"{path}.petal_n_circ: must equal {path}.center_n = {self.center_n} "
-                             f"(petal hinge nodes coincide with the octagon edge nodes), got {self.petal_n_circ}")
+        if self.petal_n_circ % 2:
+            raise InputError(f"{path}.petal_n_circ: must be even (so that the rim midpoint Q0 is a "
+                             f"node), got {self.petal_n_circ}")
 
 
 @dataclass(frozen=True)
@@ -336,7 +354,7 @@ class Scenario:
     name: str = param("scenario", doc="label of the run (written into results.nc)")
     description: str = param("", doc="one line saying what the run is")
     support: str = param("center-fixed", check=Choice(("center-fixed", "free-floating")),
-                         doc="center-fixed: the center mirror is clamped at the shaft attachment; free-floating: nothing is fixed, no external force")
+                         doc="center-fixed: the center mirror's hub is clamped; free-floating: nothing is fixed, no external force (the hub is part of the spacecraft body)")
     geometry: Geometry = param(doc="mirror, shaft and satellite geometry", factory=Geometry)
     mass: Mass = param(doc="rigid-part masses", factory=Mass)
     laminate: LaminateSpec = param(doc="mirror laminate", factory=LaminateSpec)
@@ -352,10 +370,12 @@ class Scenario:
 
     def _check(self, path):
         for f in self.geometry.hinge_fractions:
-            j = f * self.mesh.petal_n_circ
-            if abs(j - round(j)) > 1e-9:
-                raise InputError(f"geometry.hinge_fractions: {f:g} x mesh.petal_n_circ = {j:g} must be a "
-                                 f"whole number (a hinge point must be a node); e.g. petal_n_circ a multiple of 4")
+            for key in ("center_n", "petal_n_circ"):
+                j = f * getattr(self.mesh, key)
+                if abs(j - round(j)) > 1e-9:
+                    raise InputError(f"geometry.hinge_fractions: {f:g} x mesh.{key} = {j:g} must be a "
+                                     f"whole number (a hinge point must be a node of both meshes); e.g. "
+                                     f"mesh.{key} a multiple of 4")
         if self.servo.law == "table":
             first = self.servo.table[0][1]
             for name, p in self.petals.items():

@@ -30,13 +30,16 @@ class ShellModel:
 
     Parameters
     ----------
-    mesh, laminate, curvature, quadrature
+    mesh, laminate, curvature, quadrature, membrane, stabilization
         See :class:`~petalsim.elements.kirchhoff.KirchhoffShell`.
     """
 
-    def __init__(self, mesh: ShellMesh, laminate, curvature: str = "exact", quadrature="full"):
+    def __init__(self, mesh: ShellMesh, laminate, curvature: str = "exact", quadrature="full",
+                 membrane: str = "assumed", stabilization: float | None = None):
         self.mesh = mesh
-        self.element = KirchhoffShell(mesh, laminate, curvature=curvature, quadrature=quadrature)
+        extra = {} if stabilization is None else {"stabilization": stabilization}
+        self.element = KirchhoffShell(mesh, laminate, curvature=curvature, quadrature=quadrature,
+                                      membrane=membrane, **extra)
         self.n_dof = self.element.n_dof
         # fixed directions per nodal vector (3 * n_nodes vectors), as lists of unit 3-vectors
         self._fixed: dict[int, list[np.ndarray]] = {}

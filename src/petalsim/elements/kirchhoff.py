@@ -3,43 +3,44 @@
 Nodal coordinates (9 per node, global frame): the position ``r`` and its chart gradients
 ``r_u, r_v``. Global dof ``9*i + 3*k + c`` is component ``c`` of vector ``k`` (0: r, 1: r_u,
 2: r_v) of node ``i``; equivalently the coordinates are ``3 n_nodes`` coefficient vectors
-``q.reshape(-1, 3)``, vector ``3*i + k``. Interpolation: the incomplete-cubic ACM functions of
-:mod:`petalsim.elements.acm` on the parent square, nodal gradients mapped to parent
-derivatives by the bilinear chart Jacobian at each node (Dufva & Shabana 2005; Schwab,
-Gerstmayr & Meijaard 2007).
+``q.reshape(-1, 3)``, vector ``3*i + k``. Interpolation: the incomplete-cubic functions of
+:class:`petalsim.elements.acm.AffineBasis`, defined in each element's affine chart coordinates,
+so that every cubic field of the chart is reproduced (patch test on trapezoids and kites).
 
 Strains, in the orthonormal frame ``(e1, e2)`` of the *reference* tangent plane at each
-quadrature point (``e1`` = the laminate's 0-degree direction projected on the tangent plane):
+quadrature point (``e1`` = the laminate's 0-degree direction there, projected on the tangent
+plane):
 
-* membrane (Green-Lagrange)  ``eps = 1/2 c^T (a - A) c`` with ``a_ab = r_a . r_b``,
+* membrane (Green-Lagrange) ``eps = 1/2 c^T (a_bar - A) c``, with ``a_ab = r_a . r_b`` over the
+  chart coordinates and ``a_bar - A = P (a - A)`` the assumed-strain field of
+  :mod:`petalsim.elements.membrane` (a linear field per element plus a small stabilizing share of
+  the compatible strain: the remedy for membrane locking) or, with ``membrane="compatible"``, the
+  pointwise strain itself;
 * bending (change of curvature) ``kappa = -c^T (b - B) c`` with ``b_ab = r_ab . n``,
 
-where ``a, b`` run over the parent coordinates, ``n = r_1 x r_2 / |r_1 x r_2|``, capitals are
-the same quantities of the reference configuration and ``c = d(xi, eta)/d(s1, s2)`` maps the
-local orthonormal coordinates to parent ones (``c^T A c = I``). The tangential part of
-``r_{s s}`` drops out of ``r_{ss} . n`` exactly, so no Christoffel terms are needed. Subtracting
-``B`` makes a curved reference stress-free; ``curvature="ignored"`` drops it (the paper's "ANCF
-plate", which treats each element as initially flat). Stress resultants
-``[N, M] = ABD [eps, kappa]`` (Voigt, engineering shear, laminate frame), strain energy
-``U = 1/2 int [eps, kappa] . [N, M] dA`` over the reference area.
+where ``n = r_u x r_v / |r_u x r_v|``, capitals are the same quantities of the reference and
+``c = d(u, v)/d(s1, s2)`` maps the local orthonormal coordinates to chart ones (``c^T A c = I``).
+The tangential part of ``r_ab`` drops out of ``r_ab . n`` exactly, so no Christoffel terms are
+needed. Subtracting ``B`` makes a curved reference stress-free; ``curvature="ignored"`` drops it
+(a curved mesh whose stress-free shape is flat: a prestressed shell, kept for studies; the
+paper's flat-plate comparison is a flat mesh). Stress resultants ``[N, M] = ABD [eps, kappa]``
+(Voigt, engineering shear, laminate frame), strain energy ``U = 1/2 int [eps, kappa].[N, M] dA``
+over the reference area, n x n Gauss points per element (default 4 x 4).
 
-Internal forces ``f = dU/dq`` and the tangent ``K = d^2U/dq^2`` (material + geometric part) are
-evaluated for all elements and quadrature points at once; the tangent is exact (checked against
-finite differences in the tests). The mass matrix ``M = int rho_h S^T S dA`` is constant.
+Structural damping is Kelvin-Voigt: resultants ``beta ABD [eps_dot, kappa_dot]`` from the exact
+strain rates (zero for any rigid motion, so linear and angular momentum are conserved), added to
+the elastic ones in the same pass: ``f_d = beta K_mat(q) q'`` with the material tangent.
 
-Kernels. Three implementations give the same forces and tangent to round-off (tested):
-``"numba"`` (default when Numba is installed: :mod:`._kirchhoff_numba`, one compiled pass over
-elements and points that adds straight into the CSR data), ``"numpy"`` (the fallback:
-:mod:`._kirchhoff_fast`, chunked, with BLAS products) and ``"reference"`` (the direct einsum
-formulation below, kept as the specification). ``PETALSIM_KERNEL`` selects one. The fast kernels
-write the quadrature-point tangent as ``B^T D B`` over nine rows per point (membrane strains,
-curvatures and ``da = d(r_1 x r_2)``) plus the Kronecker-structured geometric parts (membrane
-forces x I3, the ``[rho]x`` coupling of ``r_1, r_2``), and return exactly symmetric matrices.
-The CSR pattern and the element scatter map are built once on the node graph (9 x 9 dof blocks).
+Forces ``f = dU/dq`` and the exact tangent ``K = d^2U/dq^2`` (material + geometric) are evaluated
+for all elements and points at once; the mass matrix ``M = int rho_h S^T S dA`` is constant.
+
+Kernels: ``"numba"`` (default, :mod:`._kirchhoff_numba`: one compiled pass over elements that
+adds the tangent straight into the CSR data) and ``"reference"`` (the vectorized NumPy
+formulation in this module, the specification; tested to agree to round-off).
+``PETALSIM_KERNEL`` selects one.
 """
 from __future__ import annotations
 
-import importlib.util
 import os
 from dataclasses import dataclass
 from functools import cached_property, lru_cache
@@ -49,17 +50,16 @@ import scipy.sparse as sp
 
 from ..errors import InputError
 from ..mesh import ShellMesh
-from . import _kirchhoff_fast as _fast
 from . import acm
+from .membrane import DEFAULT_STABILIZATION, assumed_strain_operator
 from .quadrature import gauss_1d, square_rule
 
-_BACKENDS = ("numba", "numpy", "reference")
-_HAVE_NUMBA = importlib.util.find_spec("numba") is not None
+_BACKENDS = ("numba", "reference")
 _EYE3 = np.eye(3)
-# parent derivative rows used by the kernel: d/dxi, d/deta, d2/dxi2, d2/deta2, d2/dxi deta
-_DERIVS = ((1, 0), (0, 1), (2, 0), (0, 2), (1, 1))
 # parent edges of the quad: (local node a, local node b, fixed parent coordinate index, value)
 _EDGES = ((0, 1, 1, -1.0), (1, 2, 0, 1.0), (2, 3, 1, 1.0), (3, 0, 0, -1.0))
+#: largest condition number of an element's nodal functionals (a distortion check)
+_MAX_CONDITIONING = 1e10
 
 
 def _skew(v: np.ndarray) -> np.ndarray:
@@ -71,7 +71,7 @@ def _skew(v: np.ndarray) -> np.ndarray:
 
 
 def _tensor_to_voigt(c: np.ndarray) -> np.ndarray:
-    """``Tm (..., 3, 3)``: parent tensor ``[X11, X22, X12]`` -> local Voigt ``[Y11, Y22, 2 Y12]``
+    """``Tm (..., 3, 3)``: chart tensor ``[X11, X22, X12]`` -> local Voigt ``[Y11, Y22, 2 Y12]``
     of ``Y = c^T X c``."""
     c11, c12, c21, c22 = c[..., 0, 0], c[..., 0, 1], c[..., 1, 0], c[..., 1, 1]
     return np.stack([
@@ -80,16 +80,8 @@ def _tensor_to_voigt(c: np.ndarray) -> np.ndarray:
         np.stack([2 * c11 * c12, 2 * c21 * c22, 2 * (c11 * c22 + c21 * c12)], -1)], -2)
 
 
-@dataclass
-class _Rule:
-    """One quadrature rule with its precomputed reference data and the ABD part it integrates."""
-
-    P: np.ndarray        # (n_qp, 5, 12) parent derivative rows
-    wdA: np.ndarray      # (n_el, n_qp) weight x reference area element [m^2]
-    Tm: np.ndarray       # (n_el, n_qp, 3, 3)
-    A: np.ndarray        # (n_el, n_qp, 3) reference metric [A11, A22, A12]
-    B: np.ndarray        # (n_el, n_qp, 3) reference curvature [B11, B22, B12] (or zeros)
-    abd: np.ndarray      # (n_el, 6, 6) stiffness integrated by this rule
+def _dot(a, b):
+    return np.sum(a * b, axis=-1)
 
 
 @lru_cache(maxsize=1)
@@ -100,17 +92,12 @@ def _numba_kernel():
 
 
 def default_backend() -> str:
-    """Kernel used by new :class:`KirchhoffShell` objects: ``"numba"`` when Numba is importable,
-    else ``"numpy"``; the environment variable ``PETALSIM_KERNEL`` (``numba``, ``numpy`` or
-    ``reference``) overrides it."""
+    """Kernel of new :class:`KirchhoffShell` objects: ``"numba"``, or what the environment
+    variable ``PETALSIM_KERNEL`` (``numba`` or ``reference``) says."""
     env = os.environ.get("PETALSIM_KERNEL", "").strip().lower()
-    if env:
-        if env not in _BACKENDS:
-            raise InputError(f"PETALSIM_KERNEL: must be one of {_BACKENDS}, got {env!r}")
-        if env == "numba" and not _HAVE_NUMBA:
-            raise InputError("PETALSIM_KERNEL: 'numba' requested but Numba is not installed")
-        return env
-    return "numba" if _HAVE_NUMBA else "numpy"
+    if env and env not in _BACKENDS:
+        raise InputError(f"PETALSIM_KERNEL: must be one of {_BACKENDS}, got {env!r}")
+    return env or "numba"
 
 
 @dataclass(frozen=True)
@@ -121,6 +108,26 @@ class _CsrPattern:
     indptr: np.ndarray   # (n_dof + 1,)
     nnz: int
     scatter: np.ndarray  # (n_el, 1296) data position of element entry (i, j), edofs order
+
+
+@dataclass(frozen=True)
+class SurfaceRule:
+    """Quadrature points of the reference surface, for area integrals over the shell.
+
+    ``shape (n_el, n_qp, 12)`` value rows, ``weights (n_el, n_qp)`` [m^2] (weight times
+    reference area element), ``points``/``normals (n_el, n_qp, 3)`` of the reference [m], and
+    ``chart (n_el, n_qp, 2)``. ``positions(q)`` gives the current points ``(n_el * n_qp, 3)``."""
+
+    shape: np.ndarray
+    weights: np.ndarray
+    points: np.ndarray
+    normals: np.ndarray
+    chart: np.ndarray
+    ecoef: np.ndarray
+
+    def positions(self, q: np.ndarray) -> np.ndarray:
+        c = np.asarray(q, dtype=float).reshape(-1, 3)[self.ecoef]
+        return np.einsum("eqk,ekc->eqc", self.shape, c).reshape(-1, 3)
 
 
 class KirchhoffShell:
@@ -135,64 +142,76 @@ class KirchhoffShell:
         ``areal_density`` [kg/m^2]), or a sequence of them, one per element.
     curvature
         ``"exact"`` (default): change of curvature from the curved reference (stress-free);
-        ``"ignored"``: reference curvature taken as zero (the flat ANCF plate of the paper).
+        ``"ignored"``: reference curvature taken as zero (a prestressed shell, see module doc).
     quadrature
-        ``"full"``: 4x4 Gauss for all terms; ``"reduced"``: membrane terms on 3x3 Lobatto and
-        bending terms on 2x2 Gauss points (relieves membrane locking on curved meshes);
-        or an int n for n x n Gauss on all terms.
+        ``n`` for n x n Gauss points per element, 2..8 (``"full"`` = 4, the default).
+    membrane
+        ``"assumed"`` (default): assumed membrane strains (:mod:`petalsim.elements.membrane`);
+        ``"compatible"``: the pointwise membrane strain of the interpolation (locks on coarse
+        curved meshes; kept for comparison).
+    stabilization
+        Share ``gamma`` of the compatible membrane strain kept by ``"assumed"``, in (0, 1].
     """
 
-    def __init__(self, mesh: ShellMesh, laminate, curvature: str = "exact", quadrature="full"):
+    def __init__(self, mesh: ShellMesh, laminate, curvature: str = "exact", quadrature="full",
+                 membrane: str = "assumed", stabilization: float = DEFAULT_STABILIZATION):
         if curvature not in ("exact", "ignored"):
             raise InputError(f"curvature: must be 'exact' or 'ignored', got {curvature!r}")
+        if membrane not in ("assumed", "compatible"):
+            raise InputError(f"membrane: must be 'assumed' or 'compatible', got {membrane!r}")
+        n = 4 if quadrature == "full" else quadrature
+        if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or not 2 <= n <= 8:
+            raise InputError(f"quadrature: must be 'full' or an int 2..8 (n x n Gauss points), "
+                             f"got {quadrature!r}")
+        gamma = float(stabilization)
+        if not 0.0 < gamma <= 1.0:
+            raise InputError(f"stabilization: must be in (0, 1], got {stabilization!r}")
         self.mesh = mesh
         self.curvature = curvature
-        self.quadrature = quadrature
+        self.quadrature = int(n)
+        self.membrane = membrane
+        self.stabilization = gamma
         self._backend = default_backend()
         n_el = mesh.n_elements
         lams = list(laminate) if isinstance(laminate, (list, tuple)) else [laminate] * n_el
         if len(lams) != n_el:
             raise InputError(f"laminate: expected one laminate or {n_el} (one per element), got {len(lams)}")
         self.laminates = lams
-        self._abd = np.array([np.asarray(l.abd, dtype=float) for l in lams])          # (n_el, 6, 6)
-        self._rho_h = np.array([float(l.areal_density) for l in lams])                # (n_el,)
+        self._abd = np.ascontiguousarray([np.asarray(l.abd, dtype=float) for l in lams])  # (n_el, 6, 6)
+        self._rho_h = np.array([float(l.areal_density) for l in lams])                    # (n_el,)
         self.n_nodes = mesh.n_nodes
         self.n_dof = 9 * mesh.n_nodes
         # coefficient vectors of each element: (n_el, 12) = 3 * node + kind
-        self.ecoef = (3 * mesh.quads[:, :, None] + np.arange(3)).reshape(n_el, 12)
+        self.ecoef = np.ascontiguousarray((3 * mesh.quads[:, :, None] + np.arange(3)).reshape(n_el, 12))
         self.edofs = (3 * self.ecoef[:, :, None] + np.arange(3)).reshape(n_el, 36)
         self.q_ref = np.concatenate([mesh.nodes[:, None, :], mesh.gradients], axis=1).ravel()
-        self._T = self._nodal_transform()
-        self._rules = self._build_rules()
+        self.basis = acm.AffineBasis(mesh.chart[mesh.quads])
+        if np.any(np.abs(np.linalg.det(self.basis.J0)) < 1e-14) or \
+                np.any(~np.isfinite(self.basis.conditioning)) or \
+                np.any(self.basis.conditioning > _MAX_CONDITIONING):
+            bad = int(np.argmax(np.nan_to_num(self.basis.conditioning, nan=np.inf)))
+            raise InputError(f"mesh: element {bad} is degenerate or too distorted for the "
+                             "incomplete-cubic interpolation (check its corner order and shape)")
+        self._build_rule()
 
     # ------------------------------------------------------------------ precomputation
-    def _nodal_transform(self) -> np.ndarray:
-        """Block-diagonal ``T (n_el, 12, 12)``: parent dofs = T @ coefficient vectors."""
-        X = self.mesh.chart[self.mesh.quads]                       # (n_el, 4, 2)
-        _, dN = acm.bilinear(acm.CORNERS)                           # (4 corners, 4 nodes, 2)
-        J = np.einsum("cnb,ena->ecab", dN, X)                       # J[e, corner, a, b] = du_a/dxi_b
-        T = np.zeros((X.shape[0], 12, 12))
-        for i in range(4):
-            s = 3 * i
-            T[:, s, s] = 1.0
-            T[:, s + 1:s + 3, s + 1:s + 3] = np.swapaxes(J[:, i], -1, -2)  # T[1+b, 1+a] = J[a, b]
-        if np.any(np.abs(np.linalg.det(J)) < 1e-14):
-            raise InputError("mesh: an element has a degenerate chart Jacobian at a corner")
-        return T
-
-    def _parent_to_coef(self, Pk: np.ndarray) -> np.ndarray:
-        """Parent shape rows ``(n_qp, ..., 12)`` -> effective rows per element ``(n_el, n_qp, ..., 12)``."""
-        return np.einsum("q...k,ekl->eq...l", Pk, self._T)
-
-    def _rule(self, xi: np.ndarray, w: np.ndarray, abd: np.ndarray) -> _Rule:
-        P = np.stack([acm.shape(xi, dx, dy) for dx, dy in _DERIVS], axis=1)   # (n_qp, 5, 12)
-        g = self._parent_kinematics(self.q_ref, P)
+    def _build_rule(self) -> None:
+        """Shape rows, reference metric and curvature, local frames, weights and the assumed
+        membrane-strain operator at the n x n Gauss points."""
+        xi, w = square_rule(self.quadrature)
+        x, detJ = self.basis.chart_points(xi)
+        if np.any(detJ <= 0):
+            raise InputError("mesh: an element is inverted or not convex in its chart "
+                             "(quads must be counter-clockwise)")
+        S = self.basis.rows_at(self.basis.local(x), acm.ROWS[1:])            # (n_el, nq, 5, 12)
+        self.S = np.ascontiguousarray(S)
+        g = np.einsum("eqdk,ekc->eqdc", S, self.q_ref.reshape(-1, 3)[self.ecoef])
         R1, R2 = g[..., 0, :], g[..., 1, :]
         a = np.cross(R1, R2)
         L = np.linalg.norm(a, axis=-1)
         N = a / L[..., None]
-        d = self._reference_direction(xi, R1, R2)
-        e1 = d - np.sum(d * N, -1, keepdims=True) * N
+        d = self._reference_direction(x, R1)
+        e1 = d - _dot(d, N)[..., None] * N
         nrm = np.linalg.norm(e1, axis=-1)
         if np.any(nrm < 1e-8):
             raise InputError("mesh.directions: the laminate reference direction is normal to the shell")
@@ -201,143 +220,128 @@ class KirchhoffShell:
         G = np.stack([R1, R2], axis=-1)                                        # (..., 3, 2)
         E = np.stack([e1, e2], axis=-1)
         c = np.linalg.solve(G.swapaxes(-1, -2) @ G, G.swapaxes(-1, -2) @ E)   # (..., 2, 2)
-        A = np.stack([np.sum(R1 * R1, -1), np.sum(R2 * R2, -1), np.sum(R1 * R2, -1)], -1)
+        self.wdA = np.ascontiguousarray(w[None, :] * detJ * L)                 # [m^2]
+        self.Tm = np.ascontiguousarray(_tensor_to_voigt(c))
+        self.A = np.ascontiguousarray(np.stack([_dot(R1, R1), _dot(R2, R2), _dot(R1, R2)], -1))
         if self.curvature == "exact":
-            B = np.stack([np.sum(g[..., k, :] * N, -1) for k in (2, 3, 4)], -1)
+            self.B = np.ascontiguousarray(np.stack([_dot(g[..., k, :], N) for k in (2, 3, 4)], -1))
         else:
-            B = np.zeros_like(A)
-        return _Rule(P, w[None, :] * L, _tensor_to_voigt(c), A, B, abd)
+            self.B = np.zeros_like(self.A)
+        self.frames = np.stack([e1, e2, N], axis=-1)                          # (n_el, nq, 3, 3)
+        if self.membrane == "assumed":
+            self.P = assumed_strain_operator(self.basis.local(x), self.wdA, self.stabilization)
+        else:
+            self.P = np.ascontiguousarray(np.broadcast_to(np.eye(xi.shape[0]), (x.shape[0],) + (xi.shape[0],) * 2))
 
-    def _reference_direction(self, xi, R1, R2) -> np.ndarray:
-        """0-degree direction at the quadrature points: mesh.directions or the chart's u axis."""
-        if self.mesh.directions is not None:
-            return np.broadcast_to(self.mesh.directions[:, None, :], R1.shape).copy()
-        X = self.mesh.chart[self.mesh.quads]
-        _, dN = acm.bilinear(xi)
-        J = np.einsum("qnb,ena->eqab", dN, X)                                  # du_a/dxi_b
-        Jinv = np.linalg.inv(J)                                                # dxi_b/du_a
-        return R1 * Jinv[..., 0, 0, None] + R2 * Jinv[..., 1, 0, None]         # dR/du
+    def _reference_direction(self, x: np.ndarray, R1: np.ndarray) -> np.ndarray:
+        """0-degree direction at the points ``x (n_el, nq, 2)``: the mesh's direction field,
+        its per-element directions, or the chart's u direction ``R_u``."""
+        mesh = self.mesh
+        if mesh.direction_field is not None:
+            d = np.asarray(mesh.direction_field(x.reshape(-1, 2)), dtype=float)
+            if d.shape != (x.shape[0] * x.shape[1], 3) or not np.all(np.isfinite(d)):
+                raise InputError("mesh.direction_field: must return finite (n, 3) directions")
+            return d.reshape(R1.shape)
+        if mesh.directions is not None:
+            return np.broadcast_to(mesh.directions[:, None, :], R1.shape).copy()
+        return R1.copy()
 
-    def _build_rules(self) -> list[_Rule]:
-        abd = self._abd
-        if self.quadrature == "reduced":
-            mem = np.zeros_like(abd)
-            mem[:, :3, :3] = abd[:, :3, :3]
-            ben = abd - mem
-            return [self._rule(*square_rule(3, "lobatto"), mem), self._rule(*square_rule(2), ben)]
-        n = 4 if self.quadrature == "full" else self.quadrature
-        if not isinstance(n, (int, np.integer)) or not 2 <= n <= 8:
-            raise InputError(f"quadrature: must be 'full', 'reduced' or an int 2..8, got {self.quadrature!r}")
-        return [self._rule(*square_rule(int(n)), abd)]
+    # ------------------------------------------------------------------ energy, forces, tangent
+    def _kinematics(self, q: np.ndarray) -> np.ndarray:
+        """``g (n_el, n_qp, 5, 3)``: r_u, r_v, r_uu, r_vv, r_uv at the points."""
+        c = np.asarray(q, dtype=float).reshape(-1, 3)[self.ecoef]
+        return np.einsum("eqdk,ekc->eqdc", self.S, c)
 
-    # ------------------------------------------------------------------ kinematics
-    def _element_vectors(self, q: np.ndarray) -> np.ndarray:
-        """Parent dof vectors of every element, ``(n_el, 12, 3)``."""
-        c = q.reshape(-1, 3)[self.ecoef]                  # (n_el, 12, 3)
-        return self._T @ c
-
-    def _parent_kinematics(self, q: np.ndarray, P: np.ndarray) -> np.ndarray:
-        """``g (n_el, n_qp, 5, 3)``: r_xi, r_eta, r_xixi, r_etaeta, r_xieta at the points."""
-        d = self._element_vectors(q)
-        nq = P.shape[0]
-        return (P.reshape(nq * 5, 12) @ d).reshape(-1, nq, 5, 3)
-
-    @staticmethod
-    def _strains(g: np.ndarray, rule: _Rule):
+    def _strains(self, g: np.ndarray):
+        """Assumed membrane strains, curvatures ``(n_el, nq, 3)`` each, the normal and ``L``."""
         r1, r2 = g[..., 0, :], g[..., 1, :]
         a = np.cross(r1, r2)
         L = np.linalg.norm(a, axis=-1)
         n = a / L[..., None]
-        X = np.stack([np.sum(r1 * r1, -1), np.sum(r2 * r2, -1), np.sum(r1 * r2, -1)], -1) - rule.A
-        b = np.einsum("...kc,...c->...k", g[..., 2:, :], n) - rule.B
-        eps = 0.5 * np.einsum("...ij,...j->...i", rule.Tm, X)
-        kap = -np.einsum("...ij,...j->...i", rule.Tm, b)
+        X = np.stack([_dot(r1, r1), _dot(r2, r2), _dot(r1, r2)], -1) - self.A
+        X = np.einsum("eqr,erc->eqc", self.P, X)
+        b = np.einsum("...kc,...c->...k", g[..., 2:, :], n) - self.B
+        eps = 0.5 * np.einsum("...ij,...j->...i", self.Tm, X)
+        kap = -np.einsum("...ij,...j->...i", self.Tm, b)
         return eps, kap, n, L
 
-    # ------------------------------------------------------------------ energy, forces, tangent
+    def _strain_rates(self, g: np.ndarray, gd: np.ndarray, n: np.ndarray, L: np.ndarray):
+        """Rates ``(eps_dot, kappa_dot)`` of the strains at ``g`` moving with ``gd`` (exact, linear
+        in ``gd``: zero for any rigid motion)."""
+        r1, r2, d1, d2 = g[..., 0, :], g[..., 1, :], gd[..., 0, :], gd[..., 1, :]
+        ad = np.cross(d1, r2) + np.cross(r1, d2)
+        nd = (ad - n * _dot(n, ad)[..., None]) / L[..., None]
+        Xd = np.stack([2 * _dot(r1, d1), 2 * _dot(r2, d2), _dot(r1, d2) + _dot(r2, d1)], -1)
+        Xd = np.einsum("eqr,erc->eqc", self.P, Xd)
+        bd = (np.einsum("...kc,...c->...k", gd[..., 2:, :], n)
+              + np.einsum("...kc,...c->...k", g[..., 2:, :], nd))
+        return (0.5 * np.einsum("...ij,...j->...i", self.Tm, Xd),
+                -np.einsum("...ij,...j->...i", self.Tm, bd))
+
     def strain_energy(self, q: np.ndarray) -> float:
         """Strain energy ``U(q)`` [J]."""
-        U = 0.0
-        for rule in self._rules:
-            g = self._parent_kinematics(q, rule.P)
-            eps, kap, _, _ = self._strains(g, rule)
-            e = np.concatenate([eps, kap], -1)
-            s = np.einsum("eij,eqj->eqi", rule.abd, e)
-            U += 0.5 * np.sum(rule.wdA * np.sum(e * s, -1))
-        return float(U)
+        eps, kap, _, _ = self._strains(self._kinematics(q))
+        e = np.concatenate([eps, kap], -1)
+        s = np.einsum("eij,eqj->eqi", self._abd, e)
+        return float(0.5 * np.sum(self.wdA * np.sum(e * s, -1)))
 
-    def internal_force(self, q: np.ndarray) -> np.ndarray:
-        """Generalized internal force ``f = dU/dq``, shape (n_dof,) [N or N m]."""
-        return self._evaluate(q, tangent=False)[0]
+    def internal_force(self, q: np.ndarray, v: np.ndarray | None = None, beta: float = 0.0) -> np.ndarray:
+        """Generalized internal force ``f = dU/dq`` [N or N m], shape (n_dof,); with a velocity
+        ``v`` and ``beta`` [s] > 0 plus the Kelvin-Voigt damping force ``beta K_mat(q) v``."""
+        return self._evaluate(q, False, v, beta)[0]
 
     def internal_force_and_tangent(self, q: np.ndarray):
         """``(f (n_dof,), K (n_dof, n_dof) csr)`` with ``K = d f / d q`` (exact, symmetric)."""
-        return self._evaluate(q, tangent=True)
+        return self._evaluate(q, True)
 
-    def _evaluate(self, q: np.ndarray, tangent: bool, backend: str | None = None):
-        """Forces and (optionally) the assembled tangent; ``backend`` overrides :attr:`_backend`."""
+    def damping_force(self, q: np.ndarray, v: np.ndarray, beta: float) -> np.ndarray:
+        """Kelvin-Voigt structural damping ``f_d = beta int B(q)^T ABD (eps_dot, kappa_dot) dA``,
+        i.e. ``beta K_mat(q) v`` with the *material* tangent only, shape (n_dof,).
+
+        The resultants come from the exact strain rates, which vanish for any rigid motion, so
+        the damping dissipates only deformation and conserves linear and angular momentum
+        (``beta K(q) v`` with the full tangent does not: its geometric part turns a rigid rotation
+        of a stressed shell into a spurious torque). ``beta`` [s].
+        """
+        return self._evaluate(q, False, v, beta, elastic=False)[0]
+
+    def _evaluate(self, q, tangent: bool, v=None, beta: float = 0.0, elastic: bool = True,
+                  backend: str | None = None):
+        """Forces (elastic and/or damping) and, if ``tangent``, the assembled elastic tangent."""
         backend = self._backend if backend is None else backend
+        if backend not in _BACKENDS:
+            raise InputError(f"backend: must be one of {_BACKENDS}, got {backend!r}")
+        q = np.asarray(q, dtype=float)
+        damped = v is not None and beta > 0.0
         if backend == "reference":
-            return self._evaluate_reference(q, tangent)
-        q = np.asarray(q, dtype=float)
-        n_el = self.mesh.n_elements
-        fe = np.zeros((n_el, 36))
-        if backend == "numba":
-            qc = np.ascontiguousarray(q.reshape(-1, 3))
-            data = np.zeros(self._pattern.nnz if tangent else 0)
-            scatter = self._scatter_kc if tangent else np.zeros((1, 1), dtype=self._pattern.indices.dtype)
-            kernel = _numba_kernel()
-            for rd in self._fast_rules:
-                kernel(qc, self._ecoef64, self._T, rd.P, rd.wdA_c, rd.Tm_c, rd.A_c, rd.B_c, rd.abd,
-                       rd.membrane_only, tangent, fe, data, scatter)
+            fe, Ke = self._element_reference(q, tangent, v if damped else None, beta, elastic)
             f = np.bincount(self.edofs.ravel(), weights=fe.ravel(), minlength=self.n_dof)
-            if not tangent:
-                return f, None
-            return f, self._csr(data)
-        if backend != "numpy":
-            raise InputError(f"backend: must be 'numba', 'numpy' or 'reference', got {backend!r}")
-        Ke = np.zeros((n_el, 36, 36)) if tangent else None
-        for rd in self._fast_rules:
-            _fast.element_forces_and_tangents(q, rd, self.ecoef, self._T, tangent, fe, Ke)
+            return f, (self._assemble(Ke.reshape(len(Ke), -1)) if tangent else None)
+        fe = np.zeros((self.mesh.n_elements, 36))
+        qc = np.ascontiguousarray(q.reshape(-1, 3))
+        vc = np.ascontiguousarray(np.asarray(v, dtype=float).reshape(-1, 3)) if damped else qc
+        betas = np.full(self.mesh.n_elements, float(beta) if damped else 0.0)
+        data = np.zeros(self._pattern.nnz if tangent else 0)
+        scatter = self._pattern.scatter if tangent else np.zeros((1, 1), dtype=self._pattern.indices.dtype)
+        _numba_kernel()(qc, vc, betas, 1.0 if elastic else 0.0, self.ecoef, self.S, self.wdA,
+                        self.Tm, self.A, self.B, self.P, self._abd, tangent, fe, data, scatter)
         f = np.bincount(self.edofs.ravel(), weights=fe.ravel(), minlength=self.n_dof)
-        if not tangent:
-            return f, None
-        return f, self._assemble(Ke.reshape(n_el, -1), self._scatter_ck)
+        return f, (self._csr(data) if tangent else None)
 
-    @cached_property
-    def _fast_rules(self) -> list[_fast.RuleData]:
-        return [_fast.RuleData(rule) for rule in self._rules]
-
-    @cached_property
-    def _ecoef64(self) -> np.ndarray:
-        return np.ascontiguousarray(self.ecoef, dtype=np.int64)
-
-    def _evaluate_reference(self, q: np.ndarray, tangent: bool):
-        """Reference implementation of :meth:`_evaluate` (direct einsum projections; slow)."""
-        q = np.asarray(q, dtype=float)
-        fe = 0.0
-        Ke = 0.0
-        for rule in self._rules:
-            f_r, K_r = self._rule_kernel_reference(q, rule, tangent)
-            fe = fe + f_r
-            if tangent:
-                Ke = Ke + K_r
-        # parent -> coefficient dofs: f_c = T^T f_p, K_c = T^T K_p T (T acts on the 12 vectors)
-        T = self._T
-        fe = np.einsum("ekl,ekc->elc", T, fe).reshape(-1, 36)
-        f = np.bincount(self.edofs.ravel(), weights=fe.ravel(), minlength=self.n_dof)
-        if not tangent:
-            return f, None
-        Ke = np.einsum("ekl,ekamb,emn->elanb", T, Ke, T, optimize=True).reshape(-1, 36 * 36)
-        return f, self._assemble(Ke, self._scatter_kc)
-
-    @staticmethod
-    def _forces_from_resultants(g, n, L, rule: _Rule, sig):
-        """Parent-dof forces ``(n_el, 12, 3)`` of the stress resultants ``sig (n_el, n_qp, 6)``:
-        ``f = int B(q)^T sig dA`` (the adjoint of the strain variation at ``g``)."""
-        Tm = rule.Tm
-        n_p = 0.5 * np.einsum("...ji,...j->...i", Tm, sig[..., :3])            # weights of X
-        m_p = -np.einsum("...ji,...j->...i", Tm, sig[..., 3:])                 # weights of b
+    def _element_reference(self, q, tangent, v, beta, elastic):
+        """Element forces ``(n_el, 36)`` (edofs order) and tangents ``(n_el, 36, 36)`` (NumPy)."""
+        S, w, Tm, P = self.S, self.wdA, self.Tm, self.P
+        g = self._kinematics(q)
+        eps, kap, n, L = self._strains(g)
+        sig = np.einsum("eij,eqj->eqi", self._abd, np.concatenate([eps, kap], -1))
+        if not elastic:
+            sig = np.zeros_like(sig)
+        if v is not None:
+            epsd, kapd = self._strain_rates(g, self._kinematics(v), n, L)
+            sig = sig + beta * np.einsum("eij,eqj->eqi", self._abd, np.concatenate([epsd, kapd], -1))
+        # force weights: of X (membrane, mapped back through the assumed-strain operator) and of b
+        n_p = np.einsum("eqr,erc->eqc", P, 0.5 * np.einsum("...ji,...j->...i", Tm, sig[..., :3]))
+        m_p = -np.einsum("...ji,...j->...i", Tm, sig[..., 3:])
         r1, r2 = g[..., 0, :], g[..., 1, :]
         cvec = np.einsum("...k,...kc->...c", m_p, g[..., 2:, :])
         Pn = _EYE3 - n[..., :, None] * n[..., None, :]
@@ -346,86 +350,44 @@ class KirchhoffShell:
         fg[..., 0, :] = 2 * n_p[..., 0:1] * r1 + n_p[..., 2:3] * r2 + np.cross(r2, rho)
         fg[..., 1, :] = 2 * n_p[..., 1:2] * r2 + n_p[..., 2:3] * r1 + np.cross(rho, r1)
         fg[..., 2:, :] = m_p[..., :, None] * n[..., None, :]
-        fg *= rule.wdA[..., None, None]
-        return np.einsum("qdk,eqdc->ekc", rule.P, fg), (Tm, n_p, m_p, r1, r2, cvec, Pn, rho)
-
-    def damping_force(self, q: np.ndarray, v: np.ndarray, beta: float) -> np.ndarray:
-        """Kelvin-Voigt structural damping ``f_d = beta int B(q)^T ABD (eps_dot, kappa_dot) dA``,
-        i.e. ``beta K_mat(q) v`` with the *material* tangent only, shape (n_dof,).
-
-        The stress resultants come from the exact strain rates ``eps_dot = B(q) v``, which vanish
-        for any rigid motion, so the damping dissipates only deformation and conserves linear
-        and angular momentum (``beta K(q) v`` with the full tangent does not: its geometric part
-        turns a rigid rotation of a stressed shell into a spurious torque). ``beta`` [s].
-        """
-        q = np.asarray(q, dtype=float)
-        v = np.asarray(v, dtype=float)
-        fe = 0.0
-        for rule in self._rules:
-            g = self._parent_kinematics(q, rule.P)
-            gd = self._parent_kinematics(v, rule.P)           # the kinematics are linear in q
-            r1, r2, d1, d2 = g[..., 0, :], g[..., 1, :], gd[..., 0, :], gd[..., 1, :]
-            a = np.cross(r1, r2)
-            L = np.linalg.norm(a, axis=-1)
-            n = a / L[..., None]
-            ad = np.cross(d1, r2) + np.cross(r1, d2)
-            nd = (ad - n * np.sum(n * ad, -1, keepdims=True)) / L[..., None]
-            Xd = np.stack([2 * np.sum(r1 * d1, -1), 2 * np.sum(r2 * d2, -1),
-                           np.sum(r1 * d2, -1) + np.sum(r2 * d1, -1)], -1)
-            bd = (np.einsum("...kc,...c->...k", gd[..., 2:, :], n)
-                  + np.einsum("...kc,...c->...k", g[..., 2:, :], nd))
-            ed = np.concatenate([0.5 * np.einsum("...ij,...j->...i", rule.Tm, Xd),
-                                 -np.einsum("...ij,...j->...i", rule.Tm, bd)], -1)
-            sig = beta * np.einsum("eij,eqj->eqi", rule.abd, ed)
-            fe = fe + self._forces_from_resultants(g, n, L, rule, sig)[0]
-        fe = np.einsum("ekl,ekc->elc", self._T, fe).reshape(-1, 36)
-        return np.bincount(self.edofs.ravel(), weights=fe.ravel(), minlength=self.n_dof)
-
-    def _rule_kernel_reference(self, q: np.ndarray, rule: _Rule, tangent: bool):
-        """Element forces ``(n_el, 12, 3)`` and tangents ``(n_el, 12, 3, 12, 3)`` in parent dofs."""
-        g = self._parent_kinematics(q, rule.P)
-        eps, kap, n, L = self._strains(g, rule)
-        e = np.concatenate([eps, kap], -1)
-        sig = np.einsum("eij,eqj->eqi", rule.abd, e)                          # [N, M]
-        f_p, (Tm, n_p, m_p, r1, r2, cvec, Pn, rho) = self._forces_from_resultants(g, n, L, rule, sig)
+        fg *= w[..., None, None]
+        fe = np.einsum("eqdk,eqdc->ekc", S, fg).reshape(-1, 36)
         if not tangent:
-            return f_p, None
+            return fe, None
 
-        # --- material part: E = de/dg (n_el, n_qp, 6, 5, 3)
-        shape = g.shape[:2]
-        dX = np.zeros(shape + (3, 5, 3))
+        ne, nq = w.shape
+        # material part: strain rows in element dofs (k, c) -> 3 k + c
+        dX = np.zeros((ne, nq, 3, 5, 3))
         dX[..., 0, 0, :] = 2 * r1
         dX[..., 1, 1, :] = 2 * r2
         dX[..., 2, 0, :] = r2
         dX[..., 2, 1, :] = r1
+        BX = np.einsum("eqidc,eqdk->eqikc", dX, S).reshape(ne, nq, 3, 36)
+        BX = np.einsum("eqr,erim->eqim", P, BX)
         rho_k = np.einsum("...ij,...kj->...ki", Pn, g[..., 2:, :]) / L[..., None, None]   # (..., 3, 3)
-        db = np.zeros(shape + (3, 5, 3))
+        db = np.zeros((ne, nq, 3, 5, 3))
         db[..., :, 0, :] = np.cross(r2[..., None, :], rho_k)
         db[..., :, 1, :] = np.cross(rho_k, r1[..., None, :])
         for k in range(3):
             db[..., k, 2 + k, :] = n
-        E = np.concatenate([0.5 * np.einsum("...ij,...jdc->...idc", Tm, dX),
-                            -np.einsum("...ij,...jdc->...idc", Tm, db)], axis=-3)
-        Ew = E.reshape(shape + (6, 15))
-        DE = np.einsum("eij,eqjm->eqim", rule.abd, Ew)
-        Kg = np.einsum("eqim,eqin->eqmn", Ew, DE).reshape(shape + (5, 3, 5, 3))
+        Bb = np.einsum("eqidc,eqdk->eqikc", db, S).reshape(ne, nq, 3, 36)
+        Bm = np.concatenate([0.5 * np.einsum("eqij,eqjm->eqim", Tm, BX),
+                             -np.einsum("eqij,eqjm->eqim", Tm, Bb)], axis=2)        # (ne, nq, 6, 36)
+        Ke = np.einsum("eq,eqim,eij,eqjn->emn", w, Bm, self._abd, Bm, optimize=True)
 
-        # --- geometric part
-        nc = np.sum(n * cvec, -1)[..., None, None]
+        # geometric part at each point in the derivative space (5 x 3) x (5 x 3)
+        Kg = np.zeros((ne, nq, 5, 3, 5, 3))
+        nc = _dot(n, cvec)[..., None, None]
         nn = n[..., :, None] * n[..., None, :]
         H = (-(cvec[..., :, None] * n[..., None, :]) - (n[..., :, None] * cvec[..., None, :])
              - nc * _EYE3 + 3 * nc * nn) / (L ** 2)[..., None, None]
-        A1 = -_skew(r2)
-        A2 = _skew(r1)
-        A1t = A1.swapaxes(-1, -2)
-        A2t = A2.swapaxes(-1, -2)
-        K11 = A1t @ H @ A1 + 2 * n_p[..., 0, None, None] * _EYE3
-        K22 = A2t @ H @ A2 + 2 * n_p[..., 1, None, None] * _EYE3
+        A1, A2 = -_skew(r2), _skew(r1)
+        A1t, A2t = A1.swapaxes(-1, -2), A2.swapaxes(-1, -2)
         K12 = A1t @ H @ A2 - _skew(rho) + n_p[..., 2, None, None] * _EYE3
-        Kg[..., 0, :, 0, :] += K11
-        Kg[..., 1, :, 1, :] += K22
-        Kg[..., 0, :, 1, :] += K12
-        Kg[..., 1, :, 0, :] += K12.swapaxes(-1, -2)
+        Kg[..., 0, :, 0, :] = A1t @ H @ A1 + 2 * n_p[..., 0, None, None] * _EYE3
+        Kg[..., 1, :, 1, :] = A2t @ H @ A2 + 2 * n_p[..., 1, None, None] * _EYE3
+        Kg[..., 0, :, 1, :] = K12
+        Kg[..., 1, :, 0, :] = K12.swapaxes(-1, -2)
         dn1 = Pn @ A1 / L[..., None, None]
         dn2 = Pn @ A2 / L[..., None, None]
         for k in range(3):
@@ -434,11 +396,10 @@ class KirchhoffShell:
             Kg[..., 0, :, 2 + k, :] += mk * dn1.swapaxes(-1, -2)
             Kg[..., 2 + k, :, 1, :] += mk * dn2
             Kg[..., 1, :, 2 + k, :] += mk * dn2.swapaxes(-1, -2)
-        Kg *= rule.wdA[..., None, None, None, None]
-        # project on the parent shape rows: K_p[e, k, a, l, b]
-        tmp = np.einsum("eqdanb,qnl->eqdabl", Kg, rule.P, optimize=True)
-        K_p = np.einsum("qdk,eqdabl->ekalb", rule.P, tmp, optimize=True)
-        return f_p, K_p
+        Kg *= w[..., None, None, None, None]
+        Kgeo = np.einsum("eqdk,eqdamb,eqml->ekalb", S, Kg, S, optimize=True).reshape(ne, 36, 36)
+        K = Ke + Kgeo
+        return fe, 0.5 * (K + K.swapaxes(-1, -2))
 
     # ------------------------------------------------------------------ assembly
     @cached_property
@@ -472,38 +433,36 @@ class KirchhoffShell:
         scatter = (base[ninv.reshape(n_el, 4, 4)][:, :, None, :, None]
                    + (stride[quads][:, :, None] * s9.astype(itype))[:, :, :, None, None]
                    + s9.astype(itype))
-        return _CsrPattern(indices, indptr, nnz, scatter.reshape(n_el, 1296))
+        return _CsrPattern(indices, indptr, nnz, np.ascontiguousarray(scatter.reshape(n_el, 1296)))
 
-    @cached_property
-    def _scatter_ck(self) -> np.ndarray:
-        """Data position of element entry ``[e, (a, k), (b, l)]`` (component-major local dofs)."""
-        p = _fast.ck_permutation()
-        return np.ascontiguousarray(self._scatter_kc.reshape(-1, 36, 36)[:, p][:, :, p]).reshape(-1, 1296)
-
-    @property
-    def _scatter_kc(self) -> np.ndarray:
-        """Data position of element entry ``[e, (k, a), (l, b)]`` (edofs order), ``(n_el, 1296)``."""
-        return self._pattern.scatter
-
-    def _assemble(self, Ke_flat: np.ndarray, scatter: np.ndarray) -> sp.csr_matrix:
-        """CSR matrix from element matrices ``Ke_flat (n_el, 1296)`` laid out as ``scatter``."""
-        data = np.bincount(scatter.ravel(), weights=Ke_flat.ravel(), minlength=self._pattern.nnz)
+    def _assemble(self, Ke_flat: np.ndarray) -> sp.csr_matrix:
+        """CSR matrix from element matrices ``Ke_flat (n_el, 1296)`` in edofs order."""
+        data = np.bincount(self._pattern.scatter.ravel(), weights=Ke_flat.ravel(), minlength=self._pattern.nnz)
         return self._csr(data)
 
     def _csr(self, data: np.ndarray) -> sp.csr_matrix:
         pat = self._pattern
         return sp.csr_matrix((data, pat.indices, pat.indptr), shape=(self.n_dof, self.n_dof))
 
-    # ------------------------------------------------------------------ mass and loads
+    # ------------------------------------------------------------------ surface rules, mass, loads
+    def surface_rule(self, n: int = 4) -> SurfaceRule:
+        """n x n Gauss points of every element on the reference surface (see :class:`SurfaceRule`)."""
+        xi, w = square_rule(int(n))
+        x, detJ = self.basis.chart_points(xi)
+        rows = self.basis.rows_at(self.basis.local(x), acm.ROWS[:3])        # value, d/du, d/dv
+        c = self.q_ref.reshape(-1, 3)[self.ecoef]
+        X, R1, R2 = (np.einsum("eqk,ekc->eqc", rows[:, :, i], c) for i in range(3))
+        a = np.cross(R1, R2)
+        L = np.linalg.norm(a, axis=-1)
+        return SurfaceRule(np.ascontiguousarray(rows[:, :, 0]), w[None, :] * detJ * L, X,
+                           a / L[..., None], x, self.ecoef)
+
     @cached_property
     def scalar_mass_matrix(self) -> sp.csr_matrix:
         """Mass matrix on the coefficient vectors, ``(3 n_nodes, 3 n_nodes)`` [kg, kg m, kg m^2]."""
-        xi, w = square_rule(5)
-        P0 = acm.shape(xi)                                            # (n_qp, 12)
-        g = self._parent_kinematics(self.q_ref, np.stack([acm.shape(xi, dx, dy) for dx, dy in _DERIVS], 1))
-        dA = w[None, :] * np.linalg.norm(np.cross(g[..., 0, :], g[..., 1, :]), axis=-1)
-        S = np.einsum("qk,ekl->eql", P0, self._T)                    # effective shape functions
-        Me = np.einsum("e,eq,eqk,eql->ekl", self._rho_h, dA, S, S)
+        rule = self.surface_rule(6)
+        S = rule.shape
+        Me = np.einsum("e,eq,eqk,eql->ekl", self._rho_h, rule.weights, S, S)
         rows = np.repeat(self.ecoef, 12, axis=1).ravel()
         cols = np.tile(self.ecoef, (1, 12)).ravel()
         n = 3 * self.n_nodes
@@ -537,8 +496,9 @@ class KirchhoffShell:
         on[np.asarray(nodes, dtype=np.int64)] = True
         t = np.asarray(line_force, dtype=float)
         f = np.zeros((3 * self.n_nodes, 3))
-        x1, w1 = gauss_1d(5)
+        x1, w1 = gauss_1d(6)
         quads = self.mesh.quads
+        c = self.q_ref.reshape(-1, 3)[self.ecoef]
         found = False
         for a, b, fixed, val in _EDGES:
             sel = np.flatnonzero(on[quads[:, a]] & on[quads[:, b]])
@@ -548,13 +508,15 @@ class KirchhoffShell:
             xi = np.empty((x1.size, 2))
             xi[:, fixed] = val
             xi[:, 1 - fixed] = x1
-            free = 1 - fixed
-            P0 = acm.shape(xi)
-            Pd = acm.shape(xi, *((1, 0) if free == 0 else (0, 1)))
-            d = self._element_vectors(self.q_ref)[sel]
-            S = np.einsum("qk,ekl->eql", P0, self._T[sel])
-            ds = np.linalg.norm(np.einsum("qk,ekc->eqc", Pd, d), axis=-1) * w1     # (n_sel, n_qp)
-            fe = np.einsum("eq,eqk->ek", ds, S)
+            rows = self.basis.rows(xi, acm.ROWS[:3])[sel]                     # (n_sel, nq, 3, 12)
+            x, _ = self.basis.chart_points(xi)
+            N, dN = acm.bilinear(xi)
+            # d(chart)/d(edge parameter) along the edge, then dR/ds = R_u u' + R_v v'
+            dx = np.einsum("qn,ena->eqa", dN[:, :, 1 - fixed], self.mesh.chart[quads[sel]])
+            Ru = np.einsum("eqk,ekc->eqc", rows[:, :, 1], c[sel])
+            Rv = np.einsum("eqk,ekc->eqc", rows[:, :, 2], c[sel])
+            ds = np.linalg.norm(Ru * dx[..., 0:1] + Rv * dx[..., 1:2], axis=-1) * w1
+            fe = np.einsum("eq,eqk->ek", ds, rows[:, :, 0])
             np.add.at(f, self.ecoef[sel], fe[..., None] * t)
         if not found:
             raise InputError("edge_load: no element edge has both end nodes in the given node set")
@@ -562,12 +524,8 @@ class KirchhoffShell:
 
     def surface_load(self, traction) -> np.ndarray:
         """Consistent generalized force of a dead load ``traction (3,)`` [N/m^2] per reference area."""
-        xi, w = square_rule(5)
-        P = np.stack([acm.shape(xi, dx, dy) for dx, dy in _DERIVS], 1)
-        g = self._parent_kinematics(self.q_ref, P)
-        dA = w[None, :] * np.linalg.norm(np.cross(g[..., 0, :], g[..., 1, :]), axis=-1)
-        S = np.einsum("qk,ekl->eql", acm.shape(xi), self._T)
-        fe = np.einsum("eq,eqk->ek", dA, S)
+        rule = self.surface_rule(6)
+        fe = np.einsum("eq,eqk->ek", rule.weights, rule.shape)
         f = np.zeros((3 * self.n_nodes, 3))
         np.add.at(f, self.ecoef, fe[..., None] * np.asarray(traction, dtype=float))
         return f.ravel()
@@ -575,8 +533,52 @@ class KirchhoffShell:
     # ------------------------------------------------------------------ recovery
     def strains_at(self, q: np.ndarray, xi=(0.0, 0.0)):
         """Membrane strains ``eps (n_el, 3)`` and curvatures ``kappa (n_el, 3)`` (local Voigt,
-        laminate frame) of every element at the parent point ``xi``."""
-        xi = np.atleast_2d(np.asarray(xi, dtype=float))
-        rule = self._rule(xi, np.ones(xi.shape[0]), self._abd)
-        eps, kap, _, _ = self._strains(self._parent_kinematics(q, rule.P), rule)
+        laminate frame) of every element at the parent point ``xi``.
+
+        The assumed membrane strain is a field over the element: its linear part is evaluated at
+        ``xi`` from the fit at the quadrature points, plus ``gamma`` times the compatible strain
+        there."""
+        xi = np.atleast_2d(np.asarray(xi, dtype=float))[:1]
+        x, _ = self.basis.chart_points(xi)
+        sx = self.basis.local(x)                                            # (n_el, 1, 2)
+        rows = self.basis.rows_at(sx, acm.ROWS[1:])
+        c = np.asarray(q, dtype=float).reshape(-1, 3)[self.ecoef]
+        g = np.einsum("eqdk,ekc->eqdc", rows, c)
+        r1, r2 = g[..., 0, :], g[..., 1, :]
+        a = np.cross(r1, r2)
+        n = a / np.linalg.norm(a, axis=-1, keepdims=True)
+        ref = self._reference_at(sx, rows)
+        X = np.stack([_dot(r1, r1), _dot(r2, r2), _dot(r1, r2)], -1) - ref["A"]
+        if self.membrane == "assumed":
+            gq = self._kinematics(q)
+            Xq = np.stack([_dot(gq[..., 0, :], gq[..., 0, :]), _dot(gq[..., 1, :], gq[..., 1, :]),
+                           _dot(gq[..., 0, :], gq[..., 1, :])], -1) - self.A
+            xq, _ = self.basis.chart_points(square_rule(self.quadrature)[0])
+            phi = np.concatenate([np.ones(xq.shape[:-1] + (1,)), self.basis.local(xq)], -1)
+            Gm = np.einsum("eq,eqa,eqb->eab", self.wdA, phi, phi)
+            coef = np.linalg.solve(Gm, np.einsum("eq,eqa,eqc->eac", self.wdA, phi, Xq))
+            phi_x = np.concatenate([np.ones(sx.shape[:-1] + (1,)), sx], -1)
+            lin = np.einsum("eqa,eac->eqc", phi_x, coef)
+            X = (1 - self.stabilization) * lin + self.stabilization * X
+        b = np.einsum("...kc,...c->...k", g[..., 2:, :], n) - ref["B"]
+        eps = 0.5 * np.einsum("...ij,...j->...i", ref["Tm"], X)
+        kap = -np.einsum("...ij,...j->...i", ref["Tm"], b)
         return eps[:, 0], kap[:, 0]
+
+    def _reference_at(self, sx: np.ndarray, rows: np.ndarray) -> dict:
+        """Reference metric, curvature and ``Tm`` at affine points ``sx (n_el, n, 2)``."""
+        g = np.einsum("eqdk,ekc->eqdc", rows, self.q_ref.reshape(-1, 3)[self.ecoef])
+        R1, R2 = g[..., 0, :], g[..., 1, :]
+        a = np.cross(R1, R2)
+        N = a / np.linalg.norm(a, axis=-1, keepdims=True)
+        x = np.einsum("eab,enb->ena", self.basis.J0, sx) + self.basis.center[:, None, :]
+        d = self._reference_direction(x, R1)
+        e1 = d - _dot(d, N)[..., None] * N
+        e1 /= np.linalg.norm(e1, axis=-1, keepdims=True)
+        E = np.stack([e1, np.cross(N, e1)], axis=-1)
+        G = np.stack([R1, R2], axis=-1)
+        c = np.linalg.solve(G.swapaxes(-1, -2) @ G, G.swapaxes(-1, -2) @ E)
+        B = (np.stack([_dot(g[..., k, :], N) for k in (2, 3, 4)], -1) if self.curvature == "exact"
+             else np.zeros(R1.shape[:-1] + (3,)))
+        return {"A": np.stack([_dot(R1, R1), _dot(R2, R2), _dot(R1, R2)], -1), "B": B,
+                "Tm": _tensor_to_voigt(c)}

@@ -2,10 +2,11 @@
 
 The deployed mirror is the paraboloid ``z = (x^2 + y^2) / (4 f)`` with its vertex at the origin
 and the optical axis along +z (the focus at ``(0, 0, f)``). The center octagon C has edge ``k``
-centred on the polar angle ``45 k`` degrees; petal ``A_{k+1}`` is hinged to that edge. The hinge
-is two points of the edge shared by the octagon and the petal meshes (at the fractions
-``hinge_fractions`` of the edge length); its axis is the chord through them, which is horizontal
-because the two points lie at equal radius.
+centred on the polar angle ``45 k`` degrees; petal ``A_{k+1}`` is hinged to that edge. The center
+mirror is meshed as an O-grid from the hub circle (``r = hub_radius``, where it is bonded to the
+rigid hub at the shaft's end) to the octagon. The hinge is two points of the edge, nodes of both
+the octagon and the petal meshes (at the fractions ``hinge_fractions`` of the edge length); its
+axis is the chord through them, which is horizontal because the two points lie at equal radius.
 
 Fold angle convention: each petal's hinge axis ``axis_k`` is oriented so that folding is a
 *positive* rotation about it. Forward petals fold toward the focus (their rim moves to +z),
@@ -35,37 +36,43 @@ class MirrorGeometry:
     focal_length : f [m]
     aperture_radius : radius of the deployed mirror [m]
     center_circum_radius : circumradius of the center octagon [m]
-    n_center : subdivisions per octagon edge (the octagon has ``4 n^2`` quads)
-    n_radial, n_circ : petal subdivisions (``n_circ`` must equal ``n_center``)
+    hub_radius : plan-view radius of the rigid hub bonded to the center mirror [m]
+    n_center, n_center_radial, center_ratio : center O-grid: subdivisions per octagon edge, from
+        the hub to the edge, and the growth ratio of the radial steps
+    n_radial, n_circ, petal_ratio : petal subdivisions from the hinge edge to the rim and along
+        the hinge edge, and the growth ratio of the radial steps
     hinge_fractions : positions of the two hinge points along each edge (0..1)
     """
 
     focal_length: float = 1.0
     aperture_radius: float = 0.5
     center_circum_radius: float = 0.175
+    hub_radius: float = 0.03
     n_center: int = 4
-    n_radial: int = 4
-    n_circ: int = 4
+    n_center_radial: int = 4
+    center_ratio: float = 1.5
+    n_radial: int = 6
+    n_circ: int = 8
+    petal_ratio: float = 1.3
     hinge_fractions: tuple[float, float] = (0.25, 0.75)
 
     def __post_init__(self):
-        if self.n_circ != self.n_center:
-            raise InputError(f"mesh.petal_n_circ: must equal mesh.center_n = {self.n_center} so that "
-                             f"hinge nodes coincide, got {self.n_circ}")
         if self.center_circum_radius * np.cos(np.pi / 8) >= self.aperture_radius:
             raise InputError("geometry.center_circumdiameter: the center octagon must lie inside the "
                              f"aperture (circumradius {self.center_circum_radius} m vs aperture radius "
                              f"{self.aperture_radius} m)")
         for f in self.hinge_fractions:
-            j = f * self.n_circ
-            if not (0 <= f <= 1) or abs(j - round(j)) > 1e-9:
-                raise InputError(f"geometry.hinge_fractions: {f} x n_circ = {j} must be a node index "
-                                 f"0..{self.n_circ} (use n_circ a multiple of 4 for 0.25/0.75)")
+            for name, n in (("petal_n_circ", self.n_circ), ("center_n", self.n_center)):
+                j = f * n
+                if not (0 <= f <= 1) or abs(j - round(j)) > 1e-9:
+                    raise InputError(f"geometry.hinge_fractions: {f} x mesh.{name} = {j} must be a node "
+                                     f"index 0..{n} (use a multiple of 4 for 0.25/0.75)")
 
     # ------------------------------------------------------------------ meshes
     @cached_property
     def center_mesh(self) -> meshes.ShellMesh:
-        return meshes.paraboloid_octagon(self.focal_length, self.center_circum_radius, self.n_center)
+        return meshes.paraboloid_octagon_ring(self.focal_length, self.center_circum_radius, self.hub_radius,
+                                              self.n_center, self.n_center_radial, self.center_ratio)
 
     def petal_mesh(self, k: int) -> meshes.ShellMesh:
         return self._petal_meshes[k]
@@ -73,16 +80,48 @@ class MirrorGeometry:
     @cached_property
     def _petal_meshes(self):
         return tuple(meshes.paraboloid_petal(self.focal_length, self.center_circum_radius,
-                                             self.aperture_radius, self.n_radial, self.n_circ, k)
+                                             self.aperture_radius, self.n_radial, self.n_circ, k,
+                                             self.petal_ratio)
                      for k in range(8))
+
+    @property
+    def hub_nodes(self) -> np.ndarray:
+        """Center-mirror nodes on the hub circle (bonded to the hub)."""
+        return self.center_mesh.node_sets["hub"]
+
+    def hub_disk(self, areal_density: float) -> tuple[float, float, np.ndarray]:
+        """Mass [kg], centre-of-mass height [m] and inertia about that centre ``(3, 3)`` [kg m^2]
+        of the mirror laminate inside the hub circle (it moves with the hub), by quadrature over
+        the paraboloid ``z = r^2/(4f)`` (area element ``sqrt(1 + r^2/(4 f^2)) r dr dphi``)."""
+        x, w = np.polynomial.legendre.leggauss(24)
+        r = 0.5 * self.hub_radius * (x + 1.0)
+        dA = 2.0 * np.pi * r * np.sqrt(1.0 + (r / (2.0 * self.focal_length)) ** 2) * 0.5 * self.hub_radius * w
+        z = r * r / (4.0 * self.focal_length)
+        m = areal_density * dA.sum()
+        zc = float(areal_density * (dA * z).sum() / m)
+        Izz = areal_density * (dA * r * r).sum()
+        Ixx = areal_density * (dA * (0.5 * r * r + (z - zc) ** 2)).sum()
+        return float(m), zc, np.diag([Ixx, Ixx, Izz])
 
     # ------------------------------------------------------------------ hinges
     def hinge_nodes(self, k: int) -> tuple[np.ndarray, np.ndarray]:
         """Node ids ``(center (2,), petal (2,))`` of the two hinge points of petal ``k``."""
-        j = [int(round(f * self.n_circ)) for f in self.hinge_fractions]
-        c = self.center_mesh.node_sets[f"edge{k}"][j]
-        p = self.petal_mesh(k).node_sets["hinge_edge"][j]
+        jc = [int(round(f * self.n_center)) for f in self.hinge_fractions]
+        jp = [int(round(f * self.n_circ)) for f in self.hinge_fractions]
+        c = self.center_mesh.node_sets[f"edge{k}"][jc]
+        p = self.petal_mesh(k).node_sets["hinge_edge"][jp]
         return c, p
+
+    def hinge_edge_nodes(self, k: int) -> tuple[np.ndarray, np.ndarray]:
+        """Edge nodes ``(center, petal)`` between (and including) the two hinge points of petal
+        ``k``: what its hinge brackets are bonded to."""
+        cn, pn = self.hinge_nodes(k)
+        out = []
+        for edge, ends in ((self.center_mesh.node_sets[f"edge{k}"], cn),
+                           (self.petal_mesh(k).node_sets["hinge_edge"], pn)):
+            i0, i1 = (int(np.flatnonzero(edge == n)[0]) for n in ends)
+            out.append(edge[min(i0, i1):max(i0, i1) + 1])
+        return out[0], out[1]
 
     def hinge_points(self, k: int) -> np.ndarray:
         """Deployed positions ``(2, 3)`` [m] of the hinge points of petal ``k``."""
@@ -117,7 +156,3 @@ class MirrorGeometry:
         if len(e) % 2 == 0:
             raise InputError("mesh.center_n: must be even so that the edge midpoint JQ0 is a node")
         return int(e[len(e) // 2])
-
-    @property
-    def center_node(self) -> int:
-        return int(self.center_mesh.node_sets["center"][0])

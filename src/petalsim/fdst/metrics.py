@@ -4,10 +4,20 @@ Pure functions of positions; the run loop (:mod:`petalsim.fdst.run`) feeds them 
 state of the bodies. ``VARIABLES`` is the catalogue of everything written to ``results.nc``:
 name -> (dimensions after ``time``, SI units, long name).
 
-"Deformation" is *elastic* deformation: the displacement of a material point minus what the
-rigid motion of its body gives it (fdst-model.md). For the center mirror that rigid motion is
-the frame of the shaft attachment; for a petal it is that frame followed by the petal's hinge
-rotation by the measured hinge angle about its (current) hinge axis.
+"Deformation" is *elastic* deformation, each body measured against its own rigid frame:
+
+* ``q0_deformation``: the petal rim midpoint Q0's displacement relative to the rigid motion of
+  that petal's root (its hinge bracket, bonded along the petal's hinge edge), along the optical
+  axis carried by that root frame (the petal's +z of the deployed mirror, folded with it);
+* ``jq0_deformation``: the octagon edge midpoint JQ0's displacement relative to the hub frame,
+  along the hub's optical axis;
+* ``surface_rms``: per sub-mirror, the area-weighted RMS (element quadrature points, reference
+  area) of the deviation along the reference normal after removing the sub-mirror's rigid
+  motion by an area-weighted best fit (Kabsch);
+* ``surface_rms_total``: the deployed aperture (center mirror and the eight petals, NaN while a
+  petal is not deployed) against the ideal paraboloid carried by the hub frame, the deviation
+  along the paraboloid's normal, area weighted; ``surface_rms_total_ptt`` the same after removing
+  the aperture's best-fit piston, tip and tilt.
 """
 from __future__ import annotations
 
@@ -20,8 +30,8 @@ VARIABLES: dict[str, tuple[tuple[str, ...], str, str]] = {
     "hinge_torque": (("petal",), "N m", "drive torque on the petal about its hinge axis (deploying sense)"),
     "opening_radius": ((), "m", "outer radius of the mirror in the plane normal to the optical axis"),
     "petal_opening_radius": (("petal",), "m", "distance of each petal's rim midpoint Q0 from the optical axis"),
-    "q0_deformation": (("petal",), "m", "elastic deformation of Q0 (petal rim midpoint) along the optical axis"),
-    "jq0_deformation": (("petal",), "m", "elastic deformation of JQ0 (hinge joint, center mirror edge) along the optical axis"),
+    "q0_deformation": (("petal",), "m", "elastic deformation of Q0 (petal rim midpoint) relative to the rigid motion of the petal's root (hinge bracket), along the optical axis carried by that frame"),
+    "jq0_deformation": (("petal",), "m", "elastic deformation of JQ0 (center mirror edge midpoint at the hinge) relative to the hub frame, along the hub's optical axis"),
     "hinge_z_displacement": (("petal",), "m", "z displacement of the hinge joint JQ0"),
     "pointing_deviation": ((), "rad", "angle of the optical axis from its initial direction"),
     "pointing_deviation_x": ((), "rad", "rotation of the optical axis about the x axis"),
@@ -29,8 +39,10 @@ VARIABLES: dict[str, tuple[tuple[str, ...], str, str]] = {
     "mirror_center_displacement": (("xyz",), "m", "displacement of the mirror vertex"),
     "satellite_displacement": (("xyz",), "m", "displacement of the satellite body centre"),
     "center_force": (("xyz",), "N", "force from the mirror on the shaft (or the fixed support)"),
-    "surface_rms": (("submirror",), "m", "RMS normal deviation from the ideal paraboloid after removing the sub-mirror's rigid motion"),
-    "surface_rms_total": ((), "m", "RMS normal deviation of the whole mirror from the ideal paraboloid (one rigid motion removed)"),
+    "surface_rms": (("submirror",), "m", "area-weighted RMS normal deviation of each sub-mirror from its reference shape after removing its best-fit rigid motion"),
+    "surface_rms_total": ((), "m", "area-weighted RMS deviation of the deployed aperture from the ideal paraboloid carried by the hub, along its normal (NaN while a petal is not deployed)"),
+    "surface_rms_total_ptt": ((), "m", "surface_rms_total after removing the aperture's best-fit piston, tip and tilt"),
+    "petal_deployed": (("petal",), "1", "1 when the petal is at its deployed angle (within 0.01 deg), else 0"),
     "energy": ((), "J", "total mechanical energy (kinetic + strain + spring)"),
     "momentum_linear": (("xyz",), "kg m s-1", "linear momentum of the whole system"),
     "momentum_angular": (("xyz",), "kg m2 s-1", "angular momentum about the origin"),
@@ -52,12 +64,37 @@ def rigid_fit(X: np.ndarray, x: np.ndarray, w: np.ndarray | None = None):
     return R, cx - R @ cX
 
 
-def surface_rms(X: np.ndarray, N: np.ndarray, x: np.ndarray) -> float:
-    """RMS of the normal deviation of ``x (n, 3)`` from the reference ``X`` with unit normals
-    ``N``, after removing the best-fit rigid motion [m]."""
-    R, t = rigid_fit(X, x)
+#: a petal counts as deployed within this angle of its deployed stop [rad] (0.01 deg)
+DEPLOYED_TOLERANCE = np.radians(0.01)
+
+
+def surface_rms(X: np.ndarray, N: np.ndarray, x: np.ndarray, w: np.ndarray | None = None) -> float:
+    """RMS of the normal deviation of points ``x (n, 3)`` from their reference positions ``X``
+    with unit normals ``N``, after removing the best-fit rigid motion, weighted by the areas ``w
+    (n,)`` of the points (quadrature weights; equal weights if None) [m]."""
+    w = np.ones(len(X)) if w is None else np.asarray(w, float)
+    R, t = rigid_fit(X, x, w)
     dev = np.einsum("ij,ij->i", (x - t) @ R - X, N)
-    return float(np.sqrt(np.mean(dev ** 2)))
+    return float(np.sqrt(np.sum(w * dev ** 2) / np.sum(w)))
+
+
+def paraboloid_deviation(y: np.ndarray, focal_length: float) -> np.ndarray:
+    """Signed distance ``(n,)`` [m] of points ``y (n, 3)`` (in the frame of the ideal mirror:
+    vertex at the origin, axis +z) from the paraboloid ``z = r^2/(4f)`` along its normal, positive
+    toward the focus; first order in the deviation, ``(z - r^2/4f) / sqrt(1 + r^2/(4 f^2))``."""
+    r2 = y[:, 0] ** 2 + y[:, 1] ** 2
+    return (y[:, 2] - r2 / (4.0 * focal_length)) / np.sqrt(1.0 + r2 / (4.0 * focal_length ** 2))
+
+
+def weighted_rms(d: np.ndarray, w: np.ndarray, xy: np.ndarray | None = None) -> float:
+    """Area-weighted RMS of ``d (n,)``; with plan coordinates ``xy (n, 2)`` after removing the
+    weighted least-squares piston + tip + tilt ``a + b x + c y``."""
+    if xy is not None:
+        G = np.column_stack([np.ones(len(d)), xy])
+        sw = np.sqrt(w)
+        coef = np.linalg.lstsq(G * sw[:, None], d * sw, rcond=None)[0]
+        d = d - G @ coef
+    return float(np.sqrt(np.sum(w * d * d) / np.sum(w)))
 
 
 def frame_from_node(r: np.ndarray, r_u: np.ndarray, r_v: np.ndarray):

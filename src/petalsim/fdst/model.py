@@ -1,10 +1,12 @@
 """Build the F-DST multibody model from a :class:`~petalsim.scenario.Scenario`.
 
 The telescope is only a description made of the general parts: nine ANCF shell bodies (center
-octagon C and petals A1..A8) on the deployed paraboloid, a revolute joint per petal through two
-hinge points of its octagon edge, a drive per petal (elastic hinge, servo or hold), and either a
-clamped center (``support = "center-fixed"``) or a rigid spacecraft (shaft + satellite cube as
-one rigid body, rigidly attached to the mirror vertex) floating free.
+octagon C and petals A1..A8) on the deployed paraboloid, a revolute joint per petal between two
+rigid brackets bonded along its hinge edge, a drive per petal (elastic hinge, servo or hold), and
+the mount: the center mirror is bonded to a rigid hub (every node on the hub circle follows the
+hub's rigid motion, position and slopes), which is clamped (``support = "center-fixed"``) or is
+part of the rigid spacecraft (hub + shaft + satellite cube, one rigid body) floating free. No
+shell hangs on a single node.
 
 Each petal's element is built on its *deployed* mesh (the stress-free reference) and the body
 starts from that mesh rotated rigidly about its hinge axis by the fold angle, so the folded
@@ -33,19 +35,21 @@ class FdstModel:
     center: object                      # BodyHandle of the center mirror
     petals: list                        # BodyHandles A1..A8
     joints: list                        # JointHandles A1..A8
-    spacecraft: object | None           # BodyHandle of shaft + satellite (free-floating)
+    spacecraft: object | None           # BodyHandle of hub + shaft + satellite (free-floating)
     satellite_offset: np.ndarray        # satellite centre relative to the spacecraft CoM [m]
     fold_angles: np.ndarray             # (8,) [rad]
     forward: np.ndarray                 # (8,) bool
+    brackets: list = field(default_factory=list)   # BodyHandles of the petal-side hinge brackets
     elements: dict = field(default_factory=dict)
 
 
 def build_geometry(sc: Scenario) -> MirrorGeometry:
     g, m = sc.geometry, sc.mesh
     return MirrorGeometry(focal_length=g.focal_length, aperture_radius=g.aperture_radius,
-                          center_circum_radius=0.5 * g.center_circumdiameter, n_center=m.center_n,
-                          n_radial=m.petal_n_radial, n_circ=m.petal_n_circ,
-                          hinge_fractions=tuple(g.hinge_fractions))
+                          center_circum_radius=0.5 * g.center_circumdiameter, hub_radius=g.hub_radius,
+                          n_center=m.center_n, n_center_radial=m.center_n_radial,
+                          center_ratio=m.center_ratio, n_radial=m.petal_n_radial, n_circ=m.petal_n_circ,
+                          petal_ratio=m.petal_ratio, hinge_fractions=tuple(g.hinge_fractions))
 
 
 def build_laminate(sc: Scenario, extra_angle: float = 0.0) -> Laminate:
@@ -55,61 +59,72 @@ def build_laminate(sc: Scenario, extra_angle: float = 0.0) -> Laminate:
     return Laminate([(ply, spec.ply_thickness, np.degrees(a + extra_angle)) for a in spec.angles])
 
 
-def spacecraft_inertia(sc: Scenario):
+def spacecraft_inertia(sc: Scenario, geo: MirrorGeometry | None = None):
     """Mass [kg], CoM z [m], inertia about the CoM (3, 3) [kg m^2] and satellite centre z [m] of
-    the rigid spacecraft: a slender shaft from the vertex along -z and the satellite cube."""
+    the rigid spacecraft: the satellite cube, a slender shaft from the vertex along -z, the hub
+    flange (a uniform disk at the vertex) and the mirror laminate inside the hub circle, which
+    moves with the hub."""
     g, m = sc.geometry, sc.mass
+    geo = geo or build_geometry(sc)
     L, a = g.shaft_length, g.satellite_edge
     z_shaft, z_sat = -0.5 * L, -L - 0.5 * a
-    M = m.shaft + m.satellite
-    zc = (m.shaft * z_shaft + m.satellite * z_sat) / M
-    I_sat = m.satellite * a * a / 6.0
-    I_rod = m.shaft * L * L / 12.0
-    Ixx = I_sat + m.satellite * (z_sat - zc) ** 2 + I_rod + m.shaft * (z_shaft - zc) ** 2
-    Izz = I_sat   # a slender rod has no inertia about its axis
-    return M, zc, np.diag([Ixx, Ixx, Izz]), z_sat
+    m_disk, z_disk, I_disk = geo.hub_disk(build_laminate(sc).areal_density)
+    rh = g.hub_radius
+    parts = [  # (mass, CoM height, inertia about its own CoM)
+        (m.satellite, z_sat, np.eye(3) * (m.satellite * a * a / 6.0)),
+        (m.shaft, z_shaft, np.diag([1.0, 1.0, 0.0]) * (m.shaft * L * L / 12.0)),  # slender rod
+        (m.hub, 0.0, np.diag([0.25, 0.25, 0.5]) * (m.hub * rh * rh)),
+        (m_disk, z_disk, I_disk),
+    ]
+    M = sum(p[0] for p in parts)
+    zc = sum(p[0] * p[1] for p in parts) / M
+    J = sum(I + mi * (zi - zc) ** 2 * np.diag([1.0, 1.0, 0.0]) for mi, zi, I in parts)
+    return M, zc, J, z_sat
 
 
 def build_model(sc: Scenario) -> FdstModel:
     geo = build_geometry(sc)
     system = System(gravity=None)
     beta = sc.laminate.structural_damping
-    quad = sc.mesh.quadrature
+    shell = dict(quadrature=sc.mesh.quadrature, membrane=sc.mesh.membrane,
+                 stabilization=sc.mesh.membrane_stabilization)
     center_lam = build_laminate(sc)
     cmesh = geo.center_mesh
     ref_angle = sc.laminate.center_reference_angle
     if ref_angle:
         cmesh = cmesh.with_directions(np.array([np.cos(ref_angle), np.sin(ref_angle), 0.0]))
-    c_el = KirchhoffShell(cmesh, center_lam, quadrature=quad)
+    c_el = KirchhoffShell(cmesh, center_lam, **shell)
     center = system.add_shell(c_el, damping=beta, name="C")
     elements = {"C": c_el}
     petal_lam = build_laminate(sc)
-    petals, joints = [], []
+    petals, joints, brackets = [], [], []
     fold = np.zeros(8)
     fwd = np.zeros(8, dtype=bool)
     for k, name in enumerate(PETALS):
         spec = getattr(sc.petals, name)
         fwd[k] = spec.fold == "forward"
         fold[k] = spec.fold_angle
-        el = KirchhoffShell(geo.petal_mesh(k), petal_lam, quadrature=quad)
+        el = KirchhoffShell(geo.petal_mesh(k), petal_lam, **shell)
         elements[name] = el
         R, t = geo.fold_transform(k, bool(fwd[k]), fold[k])
         c = el.q_ref.reshape(-1, 3) @ R.T
         c[0::3] += t
         body = system.add_shell(el, q0=c.ravel(), damping=beta, name=name)
         petals.append(body)
-        joint = _hinge(system, sc, geo, k, center, body, bool(fwd[k]), fold[k], R, t, name)
+        joint, bracket = _hinge(system, sc, geo, k, center, body, bool(fwd[k]), fold[k], R, t, name)
         joints.append(joint)
+        brackets.append(bracket)
         _add_drive(system, sc, joint, spec, fold[k])
     spacecraft, sat_offset = None, np.zeros(3)
     if sc.support == "center-fixed":
-        system.fix(center, nodes=[geo.center_node], dofs="all", name="center_clamp")
+        system.fix(center, nodes=geo.hub_nodes, dofs="all", name="hub_clamp")
     else:
-        M, zc, J, z_sat = spacecraft_inertia(sc)
+        M, zc, J, z_sat = spacecraft_inertia(sc, geo)
         spacecraft = system.add_rigid_body(M, J, (0.0, 0.0, zc), name="spacecraft")
-        system.attach(center, spacecraft, [geo.center_node], name="shaft_attachment")
+        system.attach(center, spacecraft, geo.hub_nodes, name="hub_bond")
         sat_offset = np.array([0.0, 0.0, z_sat - zc])
-    return FdstModel(sc, geo, system, center, petals, joints, spacecraft, sat_offset, fold, fwd, elements)
+    return FdstModel(sc, geo, system, center, petals, joints, spacecraft, sat_offset, fold, fwd,
+                     brackets, elements)
 
 
 def _hinge(system: System, sc: Scenario, geo: MirrorGeometry, k: int, center, petal, forward: bool,
@@ -140,8 +155,9 @@ def _hinge(system: System, sc: Scenario, geo: MirrorGeometry, k: int, center, pe
     bp = system.add_rigid_body(m, J, R @ mid + t, orientation=R @ A, name=f"bracket_{name}")
     system.attach(center, bc, nodes_c, name=f"bond_C{k + 1}")
     system.attach(petal, bp, nodes_p, name=f"bond_{name}")
-    return system.add_revolute(bc, bp, point=P[0], axis=geo.fold_axis(k, forward), initial_angle=theta0,
-                               name=f"hinge_{name}")
+    joint = system.add_revolute(bc, bp, point=P[0], axis=geo.fold_axis(k, forward), initial_angle=theta0,
+                                name=f"hinge_{name}")
+    return joint, bp
 
 
 def _add_drive(system: System, sc: Scenario, joint, spec, theta0: float) -> None:

@@ -12,6 +12,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..mbs.rotation import rotation_matrix
 from ..solvers.generalized_alpha import GeneralizedAlpha, Integrator, NewtonOptions
 from . import metrics as mt
 from .geometry import PETALS
@@ -46,90 +47,104 @@ class _Stop(Exception):
 
 
 class FdstObserver:
-    """Computes the metrics of one state of an :class:`FdstModel`."""
+    """Computes the metrics of one state of an :class:`FdstModel` (definitions in
+    :mod:`petalsim.fdst.metrics`): each body's deformation against its own rigid frame (a petal's
+    hinge bracket, the hub for the center mirror), surface figures as area integrals over the
+    elements' quadrature points."""
 
     def __init__(self, model: FdstModel):
         self.m = model
         sysm = model.system
         self.bodies = [model.center] + list(model.petals)
-        self.slices = []
-        for h in self.bodies:
-            b = sysm._bodies[h.index]
-            self.slices.append(slice(b.offset, b.offset + b.n))
-        self.sc_slice = None
-        if model.spacecraft is not None:
-            b = sysm._bodies[model.spacecraft.index]
-            self.sc_slice = slice(b.offset, b.offset + b.n)
+        self.slices = [sysm.coordinate_slice(h) for h in self.bodies]
+        self.sc_slice = None if model.spacecraft is None else sysm.coordinate_slice(model.spacecraft)
+        self.bracket_slices = [sysm.coordinate_slice(h) for h in model.brackets]
         geo = model.geometry
-        self.cnode = geo.center_node
+        self.focal_length = geo.focal_length
         self.meshes = [geo.center_mesh] + [geo.petal_mesh(k) for k in range(8)]
-        self.X = [mesh.nodes for mesh in self.meshes]                     # deployed reference
-        self.N = [mesh.normals() for mesh in self.meshes]
+        els = [model.elements[n] for n in ("C",) + PETALS]
+        self.rules = [el.surface_rule(4) for el in els]
         self.q0_nodes = [geo.q0_node(k) for k in range(8)]
         self.jq0_nodes = [geo.jq0_node(k) for k in range(8)]
-        self.hinge_p = [geo.hinge_points(k)[0] for k in range(8)]
-        self.axes = [geo.fold_axis(k, bool(model.forward[k])) for k in range(8)]
+        # each petal's optical axis in its folded start: the deployed +z, folded with it
+        self.petal_axes0 = [geo.fold_transform(k, bool(model.forward[k]), model.fold_angles[k])[0][:, 2]
+                            for k in range(8)]
         self.rim = [mesh.node_sets["rim"] for mesh in self.meshes[1:]]
-        self.mass_h = [model.elements[n].scalar_mass_matrix for n in ("C",) + PETALS]
-        self.offsets = np.cumsum([0] + [len(x) for x in self.X])
+        self.mass_h = [el.scalar_mass_matrix for el in els]
+        self.offsets = np.cumsum([0] + [mesh.n_nodes for mesh in self.meshes])
         self.initial = None
 
     # ---------------------------------------------------------------- state access
     def _nodes(self, q, i):
         return q[self.slices[i]].reshape(-1, 3, 3)
 
-    def center_frame(self, q):
-        c = self._nodes(q, 0)[self.cnode]
-        return c[0], mt.frame_from_node(c[0], c[1], c[2])
+    @staticmethod
+    def _pose(q, sl):
+        x = q[sl]
+        return x[:3].copy(), rotation_matrix(x[3:7])
+
+    def hub_frame(self, q):
+        """Hub origin (the mirror vertex) [m] and rotation ``(3, 3)`` from the initial frame."""
+        if self.sc_slice is None:
+            return np.zeros(3), np.eye(3)
+        r, A = self._pose(q, self.sc_slice)
+        r0, A0 = self.initial["spacecraft"]
+        R = A @ A0.T
+        return r - R @ r0, R                      # x -> R x + t maps initial to current
+
+    def bracket_frames(self, q):
+        """``(R, t)`` of every petal's root bracket: initial -> current rigid transform."""
+        out = []
+        for sl, (r0, A0) in zip(self.bracket_slices, self.initial["brackets"]):
+            r, A = self._pose(q, sl)
+            R = A @ A0.T
+            out.append((R, r - R @ r0))
+        return out
 
     def mesh_cells(self):
         quads = np.vstack([mesh.quads + off for mesh, off in zip(self.meshes, self.offsets[:-1])])
         ids = np.concatenate([np.full(mesh.n_elements, i) for i, mesh in enumerate(self.meshes)])
         return quads, ids
 
-    def rigid_prediction(self, q, angles):
-        """Where every node would be if all sub-mirrors were rigid: ``list of (n_i, 3)``."""
-        r_c, F = self.center_frame(q)
-        r0, F0 = self.initial["center"]
-        R = F @ F0.T
-        out = [r_c + (self.X[0] - r0) @ R.T]
-        for k in range(8):
-            Y = mt.rotate_about(self.X[k + 1], self.hinge_p[k], self.axes[k], angles[k])
-            out.append(r_c + (Y - r0) @ R.T)
-        return out
+    def _start(self, q):
+        self.initial = {"pos": [self._nodes(q, i)[:, 0, :].copy() for i in range(9)],
+                        "sat": None, "brackets": [self._pose(q, sl) for sl in self.bracket_slices]}
+        if self.sc_slice is not None:
+            self.initial["spacecraft"] = self._pose(q, self.sc_slice)
+        self.initial["sat"] = self.satellite_position(q)
 
     def __call__(self, t, q, v, acc, outputs, newton_it, with_surface):
-        pos = [self._nodes(q, i)[:, 0, :] for i in range(9)]
         if self.initial is None:
-            self.initial = {"center": self.center_frame(q), "pos": [p.copy() for p in pos],
-                            "sat": self.satellite_position(q)}
-        r_c, F = self.center_frame(q)
-        axis = F[:, 2]
-        ang = np.asarray(outputs["joint_angle"], float)
-        pred = self.rigid_prediction(q, ang)
+            self._start(q)
+        pos = [self._nodes(q, i)[:, 0, :] for i in range(9)]
+        X0 = self.initial["pos"]
+        t_hub, R_hub = self.hub_frame(q)
+        axis = R_hub[:, 2]
+        frames = self.bracket_frames(q)
+        pred = [X0[0] @ R_hub.T + t_hub] + [X0[k + 1] @ R.T + tr for k, (R, tr) in enumerate(frames)]
         defo = [p - pr for p, pr in zip(pos, pred)]
+        ang = np.asarray(outputs["joint_angle"], float)
         vals = {
             "hinge_angle": ang,
             "hinge_rate": np.asarray(outputs["joint_rate"], float),
             "hinge_accel": np.asarray(outputs["joint_accel"], float),
             "hinge_torque": -np.asarray(outputs["joint_torque"], float),
-            "q0_deformation": np.array([defo[k + 1][self.q0_nodes[k]] @ axis for k in range(8)]),
-            "jq0_deformation": np.array([defo[0][self.jq0_nodes[k]] @ axis for k in range(8)]),
-            "hinge_z_displacement": np.array([pos[0][j, 2] - self.initial["pos"][0][j, 2]
-                                              for j in self.jq0_nodes]),
+            "q0_deformation": np.array([defo[k + 1][self.q0_nodes[k]] @ (frames[k][0] @ self.petal_axes0[k])
+                                        for k in range(8)]),
+            "jq0_deformation": np.array([defo[0][j] @ axis for j in self.jq0_nodes]),
+            "hinge_z_displacement": np.array([pos[0][j, 2] - X0[0][j, 2] for j in self.jq0_nodes]),
         }
         rim_pts = np.vstack([pos[k + 1][self.rim[k]] for k in range(8)] + [pos[0]])
-        vals["opening_radius"] = float(mt.distance_from_axis(rim_pts, r_c, axis).max())
+        vals["opening_radius"] = float(mt.distance_from_axis(rim_pts, t_hub, axis).max())
         vals["petal_opening_radius"] = mt.distance_from_axis(
-            np.array([pos[k + 1][self.q0_nodes[k]] for k in range(8)]), r_c, axis)
-        dev, dx, dy = mt.pointing(self.initial["center"][1][:, 2], axis)
+            np.array([pos[k + 1][self.q0_nodes[k]] for k in range(8)]), t_hub, axis)
+        dev, dx, dy = mt.pointing(np.array([0.0, 0.0, 1.0]), axis)
         vals.update(pointing_deviation=dev, pointing_deviation_x=dx, pointing_deviation_y=dy)
-        vals["mirror_center_displacement"] = r_c - self.initial["center"][0]
+        vals["mirror_center_displacement"] = t_hub.copy()
         sat = self.satellite_position(q)
         vals["satellite_displacement"] = (sat - self.initial["sat"]) if sat is not None else np.full(3, np.nan)
         vals["center_force"] = -self.mirror_momentum_rate(acc)
-        vals["surface_rms"] = np.array([mt.surface_rms(self.X[i], self.N[i], pos[i]) for i in range(9)])
-        vals["surface_rms_total"] = mt.surface_rms(np.vstack(self.X), np.vstack(self.N), np.vstack(pos))
+        vals.update(self.surface_figures(q, ang, t_hub, R_hub))
         for key in ("energy", "momentum_linear", "momentum_angular", "center_of_mass", "constraint_violation"):
             if key in outputs:
                 vals[key] = np.asarray(outputs[key], float)
@@ -137,13 +152,27 @@ class FdstObserver:
         surface = None
         if with_surface:
             P = np.vstack(pos)
-            surface = (P, P - np.vstack(self.initial["pos"]), np.vstack(defo))
+            surface = (P, P - np.vstack(X0), np.vstack(defo))
         return vals, surface
+
+    def surface_figures(self, q, angles, t_hub, R_hub) -> dict:
+        """Per sub-mirror and whole-aperture surface RMS (area integrals at quadrature points)."""
+        pts = [rule.positions(q[sl]) for rule, sl in zip(self.rules, self.slices)]
+        rms = np.array([mt.surface_rms(rule.points.reshape(-1, 3), rule.normals.reshape(-1, 3), x,
+                                       rule.weights.ravel()) for rule, x in zip(self.rules, pts)])
+        deployed = np.abs(angles) <= mt.DEPLOYED_TOLERANCE
+        total = total_ptt = np.nan
+        if deployed.all():
+            y = (np.vstack(pts) - t_hub) @ R_hub              # back into the ideal mirror's frame
+            w = np.concatenate([rule.weights.ravel() for rule in self.rules])
+            d = mt.paraboloid_deviation(y, self.focal_length)
+            total, total_ptt = mt.weighted_rms(d, w), mt.weighted_rms(d, w, y[:, :2])
+        return {"surface_rms": rms, "surface_rms_total": total, "surface_rms_total_ptt": total_ptt,
+                "petal_deployed": deployed.astype(float)}
 
     def satellite_position(self, q):
         if self.sc_slice is None:
             return None
-        from ..mbs.rotation import rotation_matrix
         x = q[self.sc_slice]
         return x[:3] + rotation_matrix(x[3:7]) @ self.m.satellite_offset
 

@@ -14,8 +14,8 @@ constraints). A force element with ``has_jacobian = False`` (a dead load: ``Q`` 
 ``q`` and ``q'``) adds no block.
 
 Residuals (the cost of every Newton iteration): all shells in one stacked call of the element
-kernel (:class:`_ShellGroup`; stiffness-proportional damping by a central difference of the
-internal force, no tangent, see :class:`_Shell`), the rigid bodies as arrays, and the
+kernel (:class:`_ShellGroup`; elastic and Kelvin-Voigt damping forces in the same pass, see
+:class:`_Shell`), the rigid bodies as arrays, and the
 constraints' values and Jacobians into one buffer (attachments and rigid-rigid revolute joints
 with their servo angles vectorized and compiled; other constraints one by one), scattered with
 one ``np.bincount``. Tangents, constraint Hessians and force-element Jacobians are evaluated
@@ -76,20 +76,12 @@ class SparsePattern:
 class _Shell:
     """One shell body: mass, gravity load, tangent pattern, and its forces for the residual.
 
-    Stiffness-proportional damping ``beta K(q) q'`` needs ``K(q) q'`` in every residual: it is the
-    directional derivative of the internal force, ``d/de f(q + e q')`` at ``e = 0``, taken by a
-    central difference of two force calls, ``K q' = (f(q + e q') - f(q - e q')) / (2 e) +
-    O(e^2)``, so a damped residual costs three force evaluations and no tangent (a tangent costs
-    about ten). ``e`` moves no coordinate by more than ``DELTA`` times its scale (the model length
-    for positions, 1 for gradients): truncation ~DELTA^2 and round-off ~eps/DELTA relative, both
-    about 1e-7 (tested against ``K @ q'``). The difference is exact for rigid motions up to
-    O(e^2), i.e. frame invariant, unlike a tangent lagged from an older configuration. The
-    force itself is evaluated exactly at ``q`` (the mean of the pair is only O(e^2) close, which
-    would leave a noise floor in the Newton increments). The tangent is computed only when the
-    iteration matrix is rebuilt.
+    The structural damping is the element's Kelvin-Voigt damping ``beta K_mat(q) q'`` from the
+    exact strain rates, computed in the same kernel pass as the elastic forces (one call per
+    residual; it vanishes for rigid motions, so it conserves linear and angular momentum). The
+    tangent is computed only when the iteration matrix is rebuilt; the damping enters that matrix
+    as ``c_c beta K(q)``.
     """
-
-    DELTA = 1e-6
 
     def __init__(self, body, g):
         self.body = body
@@ -129,16 +121,10 @@ class _Shell:
         self.inv_scale = np.where(self.body.is_position, 1.0 / L, 1.0)
 
     def force(self, q, v):
-        """``f(q) + beta K(q) v`` (see class docstring)."""
+        """``f(q) + beta K_mat(q) v`` (elastic and damping forces, one kernel call)."""
         el = self.body.element
         if self.beta > 0:
-            vmax = float(np.max(np.abs(v) * self.inv_scale)) if v.size else 0.0
-            if vmax > 0.0 and np.isfinite(vmax):
-                e = self.DELTA / vmax
-                dq = e * v
-                fp = el.internal_force(q + dq)
-                fm = el.internal_force(q - dq)
-                return el.internal_force(q) + (0.5 * self.beta / e) * (fp - fm)
+            return np.asarray(el.internal_force(q, v, self.beta), float)
         return np.asarray(el.internal_force(q), float)
 
     def tangent(self, q):
@@ -152,84 +138,49 @@ class _Shell:
 class _ShellGroup:
     """All shells of a model in one compiled kernel call per residual.
 
-    Each shell's :meth:`_Shell.force` makes three calls of the element's Numba kernel (``f(q)``
-    and ``f(q +- e q')``); with nine small shells that is 27 calls and ~0.3 ms of per-call
-    overhead per residual. The group stacks the elements of all shells, three times (the base
-    and the two perturbed configurations), into one element set and calls the same kernel once
-    per quadrature rule: the same arithmetic, element by element, so the results equal the
-    per-shell path to round-off (checked when the model is compiled; the per-shell path is kept
-    if they do not, or if an element is not a Numba-backed ``KirchhoffShell``). It relies on the
-    element's kernel data (``_fast_rules``, ``_T``, ``_ecoef64``).
+    One kernel call per shell costs ~30 us of call overhead; with nine small shells that is a
+    quarter millisecond per residual. The group stacks the elements of all shells (their shape
+    rows, reference data, assumed-strain operators, ABD and damping coefficients) into one element
+    set and calls the same kernel once: the same arithmetic, element by element, so the results
+    equal the per-shell path to round-off (checked when the model is compiled; the per-shell path
+    is kept if they do not, or if an element is not a Numba-backed ``KirchhoffShell``).
     """
 
     def __init__(self, shells, n):
-        from ..elements.kirchhoff import _numba_kernel
+        from ..elements.kirchhoff import KirchhoffShell, _numba_kernel
         self.shells = shells
-        self.kernel = _numba_kernel()
         els = [sh.body.element for sh in shells]
-        rules = [el._fast_rules for el in els]
-        nr = len(rules[0])
-        for rl in rules:
-            if len(rl) != nr or any(r.P.shape != r0.P.shape or not np.array_equal(r.P, r0.P)
-                                    or r.membrane_only != r0.membrane_only for r, r0 in zip(rl, rules[0])):
-                raise ValueError("shells with different quadrature rules")
+        if not all(isinstance(el, KirchhoffShell) and el._backend == "numba" for el in els):
+            raise ValueError("not all shells use the compiled KirchhoffShell kernel")
+        if len({el.S.shape[1] for el in els}) != 1:
+            raise ValueError("shells with different quadrature rules")
+        self.kernel = _numba_kernel()
         self.idx = np.concatenate([sh.body.offset + np.arange(sh.body.n) for sh in shells]).astype(np.int64)
         N = self.idx.size
         self.N = N
         ncoef = [sh.body.n // 3 for sh in shells]
         co = np.concatenate([[0], np.cumsum(ncoef)])
-        ecoef = np.concatenate([el._ecoef64 + co[i] for i, el in enumerate(els)])
-        self.E = ecoef.shape[0]
-        self.ecoef3 = np.ascontiguousarray(np.concatenate([ecoef + r * (N // 3) for r in range(3)]))
-        self.ecoef1 = np.ascontiguousarray(ecoef)
-        T = np.concatenate([el._T for el in els])
-        self.T3, self.T1 = np.ascontiguousarray(np.concatenate([T] * 3)), np.ascontiguousarray(T)
-        self.rules3, self.rules1 = [], []
-        for k in range(nr):
-            parts = [[getattr(rl[k], a) for rl in rules] for a in ("wdA_c", "Tm_c", "A_c", "B_c", "abd")]
-            one = [np.ascontiguousarray(np.concatenate(p)) for p in parts]
-            self.rules1.append((rules[0][k].P, *one, rules[0][k].membrane_only))
-            self.rules3.append((rules[0][k].P, *[np.ascontiguousarray(np.concatenate([a] * 3)) for a in one],
-                                rules[0][k].membrane_only))
-        edofs = (3 * ecoef[:, :, None] + np.arange(3)).reshape(-1, 36)
-        self.edofs1 = edofs.ravel()
-        self.edofs3 = np.concatenate([edofs + r * N for r in range(3)]).ravel()
+        self.ecoef = np.ascontiguousarray(np.concatenate([el.ecoef + co[i] for i, el in enumerate(els)]))
+        cat = lambda name: np.ascontiguousarray(np.concatenate([getattr(el, name) for el in els]))
+        self.S, self.wdA, self.Tm, self.A, self.B, self.P, self.abd = (
+            cat(a) for a in ("S", "wdA", "Tm", "A", "B", "P", "_abd"))
+        self.betas = np.concatenate([np.full(el.mesh.n_elements, sh.beta) for sh, el in zip(shells, els)])
+        self.zero_betas = np.zeros_like(self.betas)
+        self.edofs = (3 * self.ecoef[:, :, None] + np.arange(3)).reshape(-1)
         self.M = sp.block_diag([sh.M for sh in shells], format="csr")
         self.fg = np.concatenate([sh.fg for sh in shells])
-        self.beta = np.concatenate([np.full(sh.body.n, sh.beta) for sh in shells])
-        self.inv_scale = np.concatenate([sh.inv_scale for sh in shells])
-        self.damped = [i for i, sh in enumerate(shells) if sh.beta > 0]
-        self.bounds = [(int(s0), int(s1)) for s0, s1 in zip(np.cumsum([0] + [sh.body.n for sh in shells])[:-1],
-                                                             np.cumsum([sh.body.n for sh in shells]))]
         self._scatter0 = np.zeros((1, 1), dtype=els[0]._pattern.indices.dtype)
         self._data0 = np.zeros(0)
 
-    def _call(self, qc, three):
-        E = self.E * (3 if three else 1)
-        fe = np.zeros((E, 36))
-        ecoef, T, rules = (self.ecoef3, self.T3, self.rules3) if three else (self.ecoef1, self.T1, self.rules1)
-        for P, wdA, Tm, A, B, abd, mem in rules:
-            self.kernel(qc, ecoef, T, P, wdA, Tm, A, B, abd, mem, False, fe, self._data0, self._scatter0)
-        edofs = self.edofs3 if three else self.edofs1
-        return np.bincount(edofs, weights=fe.ravel(), minlength=(3 if three else 1) * self.N)
-
     def forces(self, q, v):
-        """``f(q) + beta K(q) v`` of all shells, ``(N,)`` in the order of :attr:`idx`."""
-        qs, vs = q[self.idx], v[self.idx]
-        e = np.zeros(self.N)
-        for i in self.damped:
-            s0, s1 = self.bounds[i]
-            vmax = float(np.max(np.abs(vs[s0:s1]) * self.inv_scale[s0:s1]))
-            if vmax > 0.0 and np.isfinite(vmax):
-                e[s0:s1] = _Shell.DELTA / vmax
-        if not e.any():
-            return self._call(np.ascontiguousarray(qs.reshape(-1, 3)), False)
-        dq = e * vs
-        qc = np.concatenate([qs, qs + dq, qs - dq]).reshape(-1, 3)
-        f = self._call(qc, True).reshape(3, self.N)
-        with np.errstate(invalid="ignore", divide="ignore"):
-            damp = np.where(e > 0, (0.5 * self.beta) * (f[1] - f[2]) / np.where(e > 0, e, 1.0), 0.0)
-        return f[0] + damp
+        """``f(q) + beta K_mat(q) v`` of all shells, ``(N,)`` in the order of :attr:`idx`."""
+        qc = np.ascontiguousarray(q[self.idx].reshape(-1, 3))
+        vc = np.ascontiguousarray(v[self.idx].reshape(-1, 3))
+        betas = self.betas if np.any(vc) else self.zero_betas
+        fe = np.zeros((self.ecoef.shape[0], 36))
+        self.kernel(qc, vc, betas, 1.0, self.ecoef, self.S, self.wdA, self.Tm, self.A, self.B,
+                    self.P, self.abd, False, fe, self._data0, self._scatter0)
+        return np.bincount(self.edofs, weights=fe.ravel(), minlength=self.N)
 
     def residual_part(self, q, v, a):
         """``M a + f + f_d - f_g`` of all shells, ``(N,)`` in the order of :attr:`idx`."""

@@ -130,14 +130,13 @@ class ShellBody:
     """ANCF shell body built on an element set (e.g. ``petalsim.elements.kirchhoff.KirchhoffShell``).
 
     Uses from the element set: ``n_dof``, ``q_ref``, ``mass_matrix`` (constant sparse),
-    ``internal_force(q)``, ``internal_force_and_tangent(q)``, ``strain_energy(q)``,
-    ``node_position_dofs(nodes)`` and ``mesh``. Structural damping is stiffness proportional,
-    ``f_d = damping * K(q) q'`` with ``damping`` = beta [s] (the tangent of the current
-    configuration: zero for rigid translations and for rigid rotations of a stress-free shell;
-    not angular-momentum conserving when the shell is stressed). The iteration matrix takes
-    ``C_t = damping K`` and neglects ``damping dK/dq q'``. In residuals ``K(q) q'`` is the
-    directional derivative of the internal force (central difference of two force calls, see
-    :class:`petalsim.mbs.assembly._Shell`), so no tangent is assembled there.
+    ``internal_force(q[, v, beta])``, ``internal_force_and_tangent(q)``, ``strain_energy(q)``,
+    ``node_position_dofs(nodes)`` and ``mesh``. Structural damping is Kelvin-Voigt,
+    ``f_d = damping * K_mat(q) q'`` with ``damping`` = beta [s] and ``K_mat`` the material part of
+    the tangent: the resultants of the exact strain rates, zero for every rigid motion (stressed
+    or not), so linear and angular momentum are conserved; for small vibrations about the
+    reference it is stiffness-proportional (modal damping ratio ``beta omega / 2``). The iteration
+    matrix takes ``C_t = damping K``.
     """
 
     kind = "shell"

@@ -75,6 +75,14 @@ class System:
     def n_coordinates(self) -> int:
         return self._n
 
+    def coordinate_slice(self, body) -> slice:
+        """Where the coordinates of ``body`` (a handle) sit in the system's coordinate vector:
+        rigid bodies ``(r (3) [m], Euler parameters (4))``, shells their element-set vector."""
+        b = self._body(body)
+        if b.kind == "ground":
+            raise InputError("body: the ground has no coordinates")
+        return slice(b.offset, b.offset + b.n)
+
     # ------------------------------------------------------------------ helpers
     def _body(self, handle, name="body"):
         if not isinstance(handle, BodyHandle) or handle.index >= len(self._bodies) \
@@ -151,8 +159,8 @@ class System:
             Initial coordinate rates ``(n_dof,)``; or give a rigid motion by ``velocity`` [m/s]
             and ``angular_velocity`` [rad/s] about ``center`` [m] (global).
         damping
-            Stiffness-proportional structural damping coefficient beta [s]:
-            ``f_d = beta K(q) q'``.
+            Kelvin-Voigt structural damping coefficient beta [s]: ``f_d = beta K_mat(q) q'``
+            (stiffness proportional for small vibrations: modal damping ratio beta omega / 2).
         """
         body = ShellBody(self._name(name, "shell", self._bodies), element_set, q0, qdot0, damping)
         if qdot0 is None and (velocity is not None or angular_velocity is not None):

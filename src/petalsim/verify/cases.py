@@ -122,8 +122,8 @@ def tangent_finite_difference() -> list[Check]:
     mesh = _fdst_petal_mesh()
     lam = Laminate([(T300_5208, 0.5e-3, a) for a in (0, 45, -30, 90)])
     out = []
-    for quad in ("full", "reduced"):
-        el = KirchhoffShell(mesh, lam, quadrature=quad)
+    for quad in ("assumed", "compatible"):
+        el = KirchhoffShell(mesh, lam, membrane=quad)
         rng = np.random.default_rng(7)
         q = el.q_ref + 0.02 * rng.standard_normal(el.n_dof)
         _, K = el.internal_force_and_tangent(q)
@@ -131,8 +131,137 @@ def tangent_finite_difference() -> list[Check]:
         h = 1e-7
         df = (el.internal_force(q + h * dq) - el.internal_force(q - h * dq)) / (2 * h)
         err = np.linalg.norm(K @ dq - df) / np.linalg.norm(df)
-        out.append(_check("tangent_fd", f"|K dq - df| / |df| ({quad})", err, 0.0, 1e-6,
+        out.append(_check("tangent_fd", f"|K dq - df| / |df| ({quad} membrane)", err, 0.0, 1e-6,
                           "central finite differences", absolute=True))
+    return out
+
+
+# ---------------------------------------------------------------------- patch tests
+class _BendingOnly:
+    """A laminate stand-in with only the bending block D of ``lam`` (A = B = 0)."""
+
+    def __init__(self, lam):
+        self.abd = np.zeros((6, 6))
+        self.abd[3:, 3:] = np.asarray(lam.abd)[3:, 3:]
+        self.areal_density = 1.0
+
+
+def _plane(U, V):
+    U, V = np.asarray(U, float), np.asarray(V, float)
+    one, zero = np.ones_like(U), np.zeros_like(U)
+    return np.stack([U, V, zero], -1), np.stack([one, zero, zero], -1), np.stack([zero, one, zero], -1)
+
+
+def patch_charts(focal_length: float = 1.0) -> dict:
+    """2 x 2 charts of the F-DST meshes' element shapes, flat and on the paraboloid: trapezoids
+    (a petal), kites (the octagon cut in four) and the center O-grid's trapezoids."""
+    shapes = {"trapezoid": meshes.paraboloid_petal(focal_length, 0.175, 0.5, 2, 2),
+              "kite": meshes.paraboloid_octagon(focal_length, 0.175, 2),
+              "ring": meshes.paraboloid_octagon_ring(focal_length, 0.175, 0.03, 2, 2, 1.5)}
+    out = {}
+    for name, m in shapes.items():
+        for surf, tag in ((_plane, "flat"), (meshes.paraboloid_surface(focal_length), "curved")):
+            out[f"{name}, {tag}"] = meshes.from_chart(m.chart, m.quads, surf, m.node_sets)
+    return out
+
+
+_FIELDS = {"w = x^2/2": (lambda x, y: (x * x / 2, x, 0 * x, 1.0, 0.0, 0.0)),
+           "w = y^2/2": (lambda x, y: (y * y / 2, 0 * x, y, 0.0, 1.0, 0.0)),
+           "w = xy": (lambda x, y: (x * y, y, x, 0.0, 0.0, 1.0))}
+
+
+def _exact_bending_energy(mesh, field, s, lam, focal_length, curved, n=12) -> float:
+    """``1/2 int kappa . D kappa dA`` of ``r = R + s w e_z`` on the exact surface (analytic
+    derivatives, n x n Gauss points over each element's chart)."""
+    from ..elements.kirchhoff import _tensor_to_voigt
+    from .quadrature_helpers import chart_rule
+    x, wts = chart_rule(mesh, n)
+    X, Y = x[:, 0], x[:, 1]
+    c0 = 1.0 / (4.0 * focal_length) if curved else 0.0
+    _, wx, wy, wxx, wyy, wxy = field(X, Y)
+    one, zero = np.ones_like(X), np.zeros_like(X)
+
+    def surface(a):
+        ru = np.stack([one, zero, 2 * c0 * X + a * wx], -1)
+        rv = np.stack([zero, one, 2 * c0 * Y + a * wy], -1)
+        sec = np.stack([2 * c0 + a * wxx * one, 2 * c0 + a * wyy * one, a * wxy * one], -1)
+        nrm = np.cross(ru, rv)
+        L = np.linalg.norm(nrm, axis=-1)
+        return ru, rv, L, sec * (nrm[:, 2] / L)[:, None], nrm / L[:, None]   # b_ab = r_ab . n
+
+    R1, R2, L0, B0, N0 = surface(0.0)
+    _, _, _, b, _ = surface(s)
+    e1 = R1 / np.linalg.norm(R1, axis=-1, keepdims=True)
+    G, E = np.stack([R1, R2], -1), np.stack([e1, np.cross(N0, e1)], -1)
+    c = np.linalg.solve(G.swapaxes(-1, -2) @ G, G.swapaxes(-1, -2) @ E)
+    kap = -np.einsum("...ij,...j->...i", _tensor_to_voigt(c), b - B0)
+    D = np.asarray(lam.abd)[3:, 3:]
+    return 0.5 * float(np.sum(wts * L0 * np.einsum("qi,ij,qj->q", kap, D, kap)))
+
+
+def _patch_state(el, field, s):
+    x, y = el.mesh.chart[:, 0], el.mesh.chart[:, 1]
+    w, wx, wy, *_ = field(x, y)
+    q = el.q_ref.reshape(-1, 3, 3).copy()
+    q[:, 0, 2] += s * w
+    q[:, 1, 2] += s * wx
+    q[:, 2, 2] += s * wy
+    return q.ravel()
+
+
+def patch_test(tol: float = 1e-8) -> list[Check]:
+    """Constant-curvature patch test on trapezoid, kite and O-grid charts, flat and curved.
+
+    Exact nodal values of ``w = x^2/2, y^2/2, xy`` (amplitude 1e-3, along z). Flat: the element's
+    energy ``1/2 dq.K dq`` against ``1/2 A kappa.D kappa`` (the membrane strain of the linear
+    theory is zero). Curved (on the F-DST paraboloid): the element's bending energy (a laminate
+    with only its D block, full nonlinear strains) against the exact change of curvature of the
+    analytic field on the exact surface. Both equal to round-off only if the interpolation
+    reproduces every quadratic field of the chart."""
+    lam = Laminate.isotropic(E=1e9, nu=0.3, density=1.0, thickness=0.01)
+    D = np.asarray(lam.abd)[3:, 3:]
+    s = 1e-3
+    out = []
+    for name, mesh in patch_charts().items():
+        curved = name.endswith("curved")
+        for label, field in _FIELDS.items():
+            if curved:
+                el = KirchhoffShell(mesh, _BendingOnly(lam))
+                Uh = el.strain_energy(_patch_state(el, field, s))
+                Ue = _exact_bending_energy(mesh, field, s, lam, 1.0, True)
+            else:
+                el = KirchhoffShell(mesh, lam)
+                dq = _patch_state(el, field, s) - el.q_ref
+                _, K = el.internal_force_and_tangent(el.q_ref)
+                Uh = 0.5 * dq @ (K @ dq)
+                k = s * np.array(field(0.0, 0.0)[3:]) * np.array([1.0, 1.0, 2.0])
+                Ue = 0.5 * float(mesh.chart_areas().sum()) * k @ D @ k
+            out.append(_check("patch_test", f"U_h/U_exact {label}, {name}", Uh / Ue, 1.0, tol,
+                              "exact: a quadratic field has constant curvature"))
+    return out
+
+
+def membrane_patch_test(tol: float = 1e-8) -> list[Check]:
+    """Constant membrane strain (u = a x + b y, v = c x + d y in the plane) on the flat charts:
+    the assumed-strain membrane reproduces it exactly (energy against ``1/2 A eps.A eps``)."""
+    lam = Laminate.isotropic(E=1e9, nu=0.3, density=1.0, thickness=0.01)
+    A = np.asarray(lam.abd)[:3, :3]
+    a, b, c, d = 1e-4, 3e-5, -2e-5, 2e-4
+    out = []
+    for name, mesh in patch_charts().items():
+        if not name.endswith("flat"):
+            continue
+        el = KirchhoffShell(mesh, lam)
+        x, y = mesh.chart[:, 0], mesh.chart[:, 1]
+        dq = np.zeros((mesh.n_nodes, 3, 3))
+        dq[:, 0, 0], dq[:, 0, 1] = a * x + b * y, c * x + d * y
+        dq[:, 1, 0], dq[:, 1, 1], dq[:, 2, 0], dq[:, 2, 1] = a, c, b, d
+        _, K = el.internal_force_and_tangent(el.q_ref)
+        Uh = 0.5 * dq.ravel() @ (K @ dq.ravel())
+        eps = np.array([a, d, b + c])
+        Ue = 0.5 * float(mesh.chart_areas().sum()) * eps @ A @ eps
+        out.append(_check("membrane_patch_test", f"U_h/U_exact constant strain, {name}", Uh / Ue, 1.0,
+                          tol, "exact: a linear field has constant strain"))
     return out
 
 
@@ -269,7 +398,7 @@ def pinched_cylinder_linear(n: int = 16) -> list[Check]:
                    "Lindberg, Olson & Cowper (1969); MacNeal & Harder (1985) 1.8248e-5")]
 
 
-def sze_pinched_cylinder(n: int = 24, w_max: float = 84.0, steps: int = 84) -> list[Check]:
+def sze_pinched_cylinder(n: int = 24, w_max: float = 88.0, steps: int = 88) -> list[Check]:
     """Pinched cylinder on rigid diaphragms under displacement control (the path snaps between
     P/Pmax = 0.15 and 0.175): -W_A at the tabulated loads before the snap (0.05, 0.1) and on the
     stiffening branch (0.4 .. 1.0), within 3%."""
@@ -302,12 +431,12 @@ def sze_pinched_cylinder(n: int = 24, w_max: float = 84.0, steps: int = 84) -> l
 
 
 # ---------------------------------------------------------------------- MacNeal & Harder (1985)
-def hemisphere_model(n: int, quadrature="full"):
+def hemisphere_model(n: int, membrane="assumed"):
     b = ref.MACNEAL_HARDER_HEMISPHERE
     g, m = b.geometry, b.material
     lam = Laminate.isotropic(E=m["E"], nu=m["nu"], density=1.0, thickness=g["t"])
     mesh = meshes.spherical_cap(g["R"], g["hole_half_angle_deg"], 90.0, n, n)
-    model = ShellModel(mesh, lam, quadrature=quadrature)
+    model = ShellModel(mesh, lam, membrane=membrane)
     s = mesh.node_sets
     model.symmetry(s["az0"], (0.0, 1.0, 0.0))
     model.symmetry(s["az1"], (1.0, 0.0, 0.0))
@@ -319,30 +448,36 @@ def hemisphere_model(n: int, quadrature="full"):
     return model, A
 
 
-def hemisphere(n: int = 16) -> list[Check]:
-    """Pinched hemisphere with an 18-degree hole, quarter model, linear: u_A within 2% of 0.094."""
+def hemisphere(meshes_tol=((4, 0.10), (8, 2e-2), (16, 2e-2))) -> list[Check]:
+    """Pinched hemisphere with an 18-degree hole, quarter model, linear: u_A within 10% of 0.094
+    on the coarse 4 x 4 mesh (membrane locking would give a third of it) and within 2% at 8 x 8
+    and 16 x 16."""
     b = ref.MACNEAL_HARDER_HEMISPHERE
-    model, A = hemisphere_model(n)
-    u = model.displacement(model.solve_linear(), [A])[0, 0]
-    return [_check("hemisphere", f"radial u_A ({n}x{n} quarter)", u, b.value, 2e-2, b.source)]
+    out = []
+    for n, tol in meshes_tol:
+        model, A = hemisphere_model(n)
+        u = model.displacement(model.solve_linear(), [A])[0, 0]
+        out.append(_check("hemisphere", f"radial u_A ({n}x{n} quarter)", u, b.value, tol, b.source))
+    return out
 
 
 def hemisphere_convergence(ns=(4, 8, 16, 32)) -> list[tuple[int, int, float, float, float]]:
-    """Mesh-convergence table: (n, n_dof, u_A full, u_A reduced, error of full vs 0.094)."""
+    """Mesh-convergence table: (n, n_dof, u_A assumed membrane, u_A compatible membrane,
+    error of assumed vs 0.094)."""
     rows = []
     for n in ns:
         u = {}
-        for quad in ("full", "reduced"):
-            model, A = hemisphere_model(n, quad)
-            u[quad] = float(model.displacement(model.solve_linear(), [A])[0, 0])
-        rows.append((n, model.n_dof, u["full"], u["reduced"],
-                     abs(u["full"] - ref.MACNEAL_HARDER_HEMISPHERE.value) / ref.MACNEAL_HARDER_HEMISPHERE.value))
+        for membrane in ("assumed", "compatible"):
+            model, A = hemisphere_model(n, membrane)
+            u[membrane] = float(model.displacement(model.solve_linear(), [A])[0, 0])
+        rows.append((n, model.n_dof, u["assumed"], u["compatible"],
+                     abs(u["assumed"] - ref.MACNEAL_HARDER_HEMISPHERE.value) / ref.MACNEAL_HARDER_HEMISPHERE.value))
     return rows
 
 
-CASES = (rigid_body_motion, orientation_invariance, tangent_finite_difference,
-         t300_reduced_stiffness, navier_plates, sze_cantilever, sze_slit_annular_plate,
-         pinched_cylinder_linear, sze_pinched_cylinder, hemisphere)
+CASES = (rigid_body_motion, orientation_invariance, tangent_finite_difference, patch_test,
+         membrane_patch_test, t300_reduced_stiffness, navier_plates, sze_cantilever,
+         sze_slit_annular_plate, pinched_cylinder_linear, sze_pinched_cylinder, hemisphere)
 
 
 def run_all(progress=None) -> list[Check]:

@@ -1,8 +1,8 @@
-"""The fast shell kernels (NumPy and Numba) against the reference implementation.
+"""The compiled shell kernel against the reference implementation.
 
-``KirchhoffShell._evaluate_reference`` is the direct einsum formulation the element was written
-and verified with (finite-difference tangent, rigid motion, invariance: test_shell_element.py);
-the optimized kernels must reproduce its forces and tangent to round-off.
+``KirchhoffShell._element_reference`` is the vectorized NumPy formulation the element is specified
+by (finite-difference tangent, rigid motion, invariance, patch tests: test_shell_element.py); the
+Numba kernel must reproduce its forces, damping forces and tangent to round-off.
 """
 import numpy as np
 import pytest
@@ -12,8 +12,7 @@ import petalsim as ps
 from petalsim.elements import kirchhoff
 from petalsim.elements.kirchhoff import KirchhoffShell
 
-BACKENDS = ["numpy", pytest.param("numba", marks=pytest.mark.skipif(
-    not kirchhoff._HAVE_NUMBA, reason="numba not installed"))]
+BACKENDS = ["numba"]
 
 
 def _surface(U, V):
@@ -50,10 +49,11 @@ def _rel(a, b) -> float:
 
 
 @pytest.mark.parametrize("backend", BACKENDS)
-@pytest.mark.parametrize("quadrature", ["full", "reduced", 3])
+@pytest.mark.parametrize("quadrature", ["full", 3])
 @pytest.mark.parametrize("curvature", ["exact", "ignored"])
-def test_fast_kernels_match_reference(mesh, laminates, quadrature, curvature, backend):
-    el = KirchhoffShell(mesh, laminates, curvature=curvature, quadrature=quadrature)
+@pytest.mark.parametrize("membrane", ["assumed", "compatible"])
+def test_fast_kernels_match_reference(mesh, laminates, quadrature, curvature, membrane, backend):
+    el = KirchhoffShell(mesh, laminates, curvature=curvature, quadrature=quadrature, membrane=membrane)
     rng = np.random.default_rng(3)
     q = el.q_ref + 0.05 * rng.standard_normal(el.n_dof)       # large, non-smooth deformation
     f_ref, K_ref = el._evaluate(q, True, backend="reference")
@@ -66,6 +66,12 @@ def test_fast_kernels_match_reference(mesh, laminates, quadrature, curvature, ba
     assert abs(K - K.T).max() == 0.0                             # symmetric by construction
     f_only = el._evaluate(q, False, backend=backend)[0]
     assert _rel(f_only, f_ref) < 1e-12
+    v = rng.standard_normal(el.n_dof)
+    fd_ref = el._evaluate(q, False, v, 3e-4, backend="reference")[0]
+    assert _rel(el._evaluate(q, False, v, 3e-4, backend=backend)[0], fd_ref) < 1e-12
+    d_ref = el._evaluate(q, False, v, 3e-4, elastic=False, backend="reference")[0]
+    assert _rel(el._evaluate(q, False, v, 3e-4, elastic=False, backend=backend)[0], d_ref) < 1e-12
+    assert _rel(fd_ref - f_ref, d_ref) < 1e-10          # elastic + damping = sum of the two
 
 
 @pytest.mark.parametrize("backend", BACKENDS)
@@ -86,7 +92,7 @@ def test_backend_selection_is_validated(mesh, laminates, monkeypatch):
         KirchhoffShell(mesh, laminates)
     monkeypatch.delenv("PETALSIM_KERNEL")
     el = KirchhoffShell(mesh, laminates)
-    assert el._backend == ("numba" if kirchhoff._HAVE_NUMBA else "numpy")
+    assert el._backend == "numba"
     with pytest.raises(ps.InputError, match="backend"):
         el._evaluate(el.q_ref, True, backend="fortran")
 
@@ -116,7 +122,7 @@ def test_csr_pattern_is_the_element_graph(mesh, laminates):
     np.testing.assert_array_equal(pat.indices, ref.indices)
 
 
-@pytest.mark.parametrize("backend", BACKENDS)
+@pytest.mark.parametrize("backend", BACKENDS + ["reference"])
 def test_degenerate_configuration_gives_nan_not_an_exception(backend):
     """All coordinates zero (r_1 x r_2 = 0): non-finite values as in the reference, so a Newton
     solver sees a diverged iterate (rejected step) rather than an exception."""
