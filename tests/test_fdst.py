@@ -9,7 +9,8 @@ from petalsim.fdst.run import run_scenario
 from petalsim.units import nmm_per_deg_to_nm_per_rad, nmms_per_deg_to_nms_per_rad
 from petalsim.verify.rigid_petal import elastic_hinge_history, petal_inertia
 
-COARSE = {"mesh": {"center_n": 4, "petal_n_radial": 2, "petal_n_circ": 4}, "output": {"every": 5, "vtu_every": 0}}
+COARSE = {"mesh": {"center_n": 4, "center_n_radial": 2, "center_ratio": 1.0, "petal_n_radial": 2,
+                   "petal_n_circ": 4, "petal_ratio": 1.0}, "output": {"every": 5, "vtu_every": 0}}
 
 
 def _run(preset, t_end, dt, **extra):
@@ -34,7 +35,8 @@ def test_stiff_petal_on_elastic_hinge_follows_rigid_body_ode():
     assert mass == pytest.approx(0.293, rel=2e-3) and inertia == pytest.approx(0.01335, rel=2e-3)
     K, c = nmm_per_deg_to_nm_per_rad(30.0), nmms_per_deg_to_nms_per_rad(25.0)
     theta0 = np.radians(85.0)
-    theta_ref, rate_ref = elastic_hinge_history(inertia, K, c, theta0, t)
+    release = get_preset("elastic-hinge").elastic.release_time
+    theta_ref, rate_ref = elastic_hinge_history(inertia, K, c, theta0, t, release_time=release)
     err = np.abs(v["hinge_angle"][:, 0] - theta_ref).max() / theta0
     assert err < 0.01
     # the hinge rate carries the petal's elastic vibration on top of the rigid rate (~100 deg/s peak)
@@ -43,13 +45,12 @@ def test_stiff_petal_on_elastic_hinge_follows_rigid_body_ode():
     np.testing.assert_allclose(v["hinge_angle"][:, 1:], theta0, atol=1e-8)
 
 
-def test_free_floating_single_petal_conserves_momentum_and_center_of_mass():
-    """Nothing external acts: linear and angular momentum stay zero (relative to the petal's own
-    momentum scale) and the centre of mass stays put. Structural damping off: the default
-    stiffness-proportional damping beta K(q) q' has a geometric-stiffness part that turns the
-    rigid rotation of a stressed shell into a spurious torque (~5e-5 relative); the Kelvin-Voigt
-    form KirchhoffShell.damping_force does not (tests/test_damping.py)."""
-    t, v = _run("strategy-a1", 0.3, 1e-3, laminate={"structural_damping": 0.0})
+@pytest.mark.parametrize("damping", [0.0, 1e-4])
+def test_free_floating_single_petal_conserves_momentum_and_center_of_mass(damping):
+    """Nothing external acts (the hub is part of the spacecraft): linear and angular momentum stay
+    zero (relative to the petal's own momentum scale) and the centre of mass stays put, also with
+    the default Kelvin-Voigt structural damping (its resultants vanish for rigid motions)."""
+    t, v = _run("strategy-a1", 0.3, 1e-3, laminate={"structural_damping": damping})
     rate = np.abs(v["hinge_rate"][:, 0]).max()
     petal_momentum = 0.293 * 0.33 * rate                          # [kg m/s]
     petal_angular_momentum = 0.01336 * rate                       # [kg m^2/s]

@@ -218,8 +218,8 @@ class LaminateSpec:
 class MeshSpec:
     """Shell mesh density per sub-mirror and shell options."""
     center_n: int = param(4, check=Range(2.0), doc="center mirror: subdivisions per octagon edge (an O-grid of 8 x center_n radial lines from the hub circle to the octagon); even")
-    center_n_radial: int = param(4, check=Range(1.0), doc="center mirror: subdivisions from the hub circle to the octagon edge")
-    center_ratio: float = param(1.5, unit="1", check=Range(1.0, 4.0),
+    center_n_radial: int = param(6, check=Range(1.0), doc="center mirror: subdivisions from the hub circle to the octagon edge")
+    center_ratio: float = param(1.3, unit="1", check=Range(1.0, 4.0),
                                 doc="center mirror: growth ratio of consecutive radial steps from the hub outward (1 = equal steps)")
     petal_n_radial: int = param(6, check=Range(1.0), doc="petal subdivisions from hinge edge to rim")
     petal_n_circ: int = param(8, check=Range(2.0), doc="petal subdivisions along the hinge edge; even")
@@ -293,6 +293,8 @@ class ElasticHinge:
     free_angle_offset: float = param(0.0, unit="deg", check=Range(0.0, 180.0, hi_open=True),
                                      doc="spring free angle beyond the deployed angle (preload)")
     latch: bool = param(True, doc="lock the hinge when it reaches the deployed angle")
+    release_time: float = param(_q(5, "ms"), unit="ms", check=Range(0.0, 1000.0),
+                                doc="time over which the release mechanism lets the spring's torque rise smoothly from 0 to full at the petal's start (0 = at once; a sudden release excites the shell's highest modes at the hinge bracket, see petalsim.mbs.forces.release_ramp)")
 
 
 @dataclass(frozen=True)

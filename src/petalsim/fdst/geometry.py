@@ -49,8 +49,8 @@ class MirrorGeometry:
     center_circum_radius: float = 0.175
     hub_radius: float = 0.03
     n_center: int = 4
-    n_center_radial: int = 4
-    center_ratio: float = 1.5
+    n_center_radial: int = 6
+    center_ratio: float = 1.3
     n_radial: int = 6
     n_circ: int = 8
     petal_ratio: float = 1.3

@@ -135,13 +135,9 @@ def _hinge(system: System, sc: Scenario, geo: MirrorGeometry, k: int, center, pe
     Why brackets: a drive torque measured from the shells' own normals at two hinge nodes acts
     as point couples on a 2 mm laminate and bends it locally (mesh-dependent, and Newton fails
     for the elastic hinge's 2.5 N m start torque); a bracket spreads it along the edge as a real
-    hinge fitting does. Returns the joint handle (angle = fold angle still to go)."""
-    cn, pn = geo.hinge_nodes(k)
-    edge_c = geo.center_mesh.node_sets[f"edge{k}"]
-    edge_p = geo.petal_mesh(k).node_sets["hinge_edge"]
-    i0, i1 = (int(np.flatnonzero(edge_c == n)[0]) for n in cn)
-    nodes_c = edge_c[min(i0, i1):max(i0, i1) + 1]
-    nodes_p = edge_p[min(i0, i1):max(i0, i1) + 1]
+    hinge fitting does. Returns the joint handle (angle = fold angle still to go) and the petal-side
+    bracket (the rigid frame of the petal's root)."""
+    nodes_c, nodes_p = geo.hinge_edge_nodes(k)
     P = geo.hinge_points(k)
     mid = P.mean(axis=0)
     length = float(np.linalg.norm(P[1] - P[0]))
@@ -180,6 +176,6 @@ def _add_drive(system: System, sc: Scenario, joint, spec, theta0: float) -> None
         if t0 > 0:
             raise NotImplementedError("elastic hinge with a start time > 0 (a release latch) is not built yet")
         system.add_torsional_spring_damper(joint, e.stiffness, e.damping, target_angle=-e.free_angle_offset,
-                                           latch=e.latch, latch_angle=0.0)
+                                           latch=e.latch, latch_angle=0.0, release_time=e.release_time)
     else:   # hold: the petal stays folded, held by its hinge
         system.add_servo(joint, lambda t, th=theta0: th, lambda t: 0.0, lambda t: 0.0)

@@ -38,10 +38,9 @@ def _deploy(names, drive):
 
 
 _PRESETS = (
-    Preset("default", "A1 unfolds by servo in 3 s on a fixed center, coarse mesh, 4 s "
-           "simulated (a first run: a few minutes on 2 cores)",
+    Preset("default", "A1 unfolds by servo in 3 s on a fixed center, 4 s simulated at dt 2 ms "
+           "(a first run: shorter than the paper's, on the same converged mesh)",
            {"support": "center-fixed", "petals": _deploy(["A1"], "servo"),
-            "mesh": {"center_n": 4, "petal_n_radial": 2, "petal_n_circ": 4},
             "servo": {"law": "cycloidal", "duration": 3.0},
             "simulation": {"t_end": 4.0, "dt": 2e-3}, "output": {"every": 10, "vtu_every": 2}}),
     Preset("elastic-hinge", "A1 deploys by its elastic hinge (K = 30 N mm/deg, c = 25 N mm s/deg, "

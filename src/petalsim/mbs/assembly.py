@@ -579,7 +579,7 @@ class Assembly:
         return restart
 
     # ------------------------------------------------------------------ diagnostics
-    def energies(self, q, v):
+    def energies(self, q, v, t=None):
         T, V = 0.0, 0.0
         if self.group is not None:
             T += self.group.kinetic_energy(q, v)
@@ -589,7 +589,7 @@ class Assembly:
             T += 0.5 * float(vs @ (sh.M @ vs))
             V += float(sh.body.element.strain_energy(qs)) - float(qs @ sh.fg)
         for f in self.forces:
-            V += f.potential(q[f.gdofs])
+            V += f.potential(q[f.gdofs], t)
         return T, V
 
     def momenta(self, q, v):
@@ -613,7 +613,7 @@ class Assembly:
         return mx / mt if mt > 0 else mx
 
     def output(self, t, q, v, a, lam):
-        T, V = self.energies(q, v)
+        T, V = self.energies(q, v, t)
         P, L = self.momenta(q, v)
         nj = len(self.joints)
         ang, rate, acc, tau = np.zeros(nj), np.zeros(nj), np.zeros(nj), np.zeros(nj)

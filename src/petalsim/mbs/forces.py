@@ -24,7 +24,7 @@ class ForceElement:
     def evaluate(self, x, xd, t, jac=False):
         raise NotImplementedError
 
-    def potential(self, x) -> float:
+    def potential(self, x, t=None) -> float:
         return 0.0
 
     def torque(self, x, xd, t) -> float:
@@ -35,8 +35,26 @@ class ForceElement:
         pass
 
 
+def release_ramp(t: float, duration: float) -> float:
+    """Share of a spring's torque released by time ``t`` [s] over ``duration`` [s]: the smooth
+    step ``3 s^2 - 2 s^3`` of ``s = t / duration`` (1 from the start if ``duration`` is 0)."""
+    if duration <= 0.0 or t >= duration:
+        return 1.0
+    if t <= 0.0:
+        return 0.0
+    x = t / duration
+    return x * x * (3.0 - 2.0 * x)
+
+
 class TorsionalSpringDamper(ForceElement):
-    """``tau = -k (theta - theta_0) - c theta'`` on a revolute joint; optional latch.
+    """``tau = -r(t) k (theta - theta_0) - c theta'`` on a revolute joint; optional latch.
+
+    ``r(t)`` = :func:`release_ramp` over ``release_time`` (0: the spring acts in full from t = 0).
+    Why a release time: a preloaded spring let go at once is a step torque on the bracket it acts
+    on, whose inertia about the hinge line (the bracket and the bonded edge of a thin shell) is
+    tiny, so the step excites the shell's highest modes at the root; a release mechanism takes a
+    few milliseconds, far shorter than the petal's period, and with it the response of the low
+    modes is the same as to the step while the integrator can take ordinary steps.
 
     With ``latch=True`` the joint locks when the angle reaches the latch angle (``theta_0``
     unless given): the step that
@@ -48,10 +66,12 @@ class TorsionalSpringDamper(ForceElement):
 
     kind = "spring-damper"
 
-    def __init__(self, name, joint, stiffness, damping, target_angle, latch=False, latch_angle=None):
+    def __init__(self, name, joint, stiffness, damping, target_angle, latch=False, latch_angle=None,
+                 release_time=0.0):
         super().__init__(name)
         self.joint = joint
         self.k, self.c, self.target = float(stiffness), float(damping), float(target_angle)
+        self.release_time = float(release_time)
         # a preloaded spring (free angle beyond the stop) latches at the stop, not at its free angle
         self.latch_at = self.target if latch_angle is None else float(latch_angle)
         self.gdofs = joint.gdofs
@@ -72,21 +92,25 @@ class TorsionalSpringDamper(ForceElement):
         th = self.joint.angle(x, jac)
         g = th.jac[0]
         rate = g @ xd
-        tau = -self.k * (th.val[0] - self.target) - self.c * rate
+        k = self.k * release_ramp(t, self.release_time)
+        tau = -k * (th.val[0] - self.target) - self.c * rate
         Q = tau * g
         if not jac:
             return Q, None, None
         H = th.hess_or_zero()[0]
-        Kt = -(tau * H - self.k * np.outer(g, g) - self.c * np.outer(g, H @ xd))
+        Kt = -(tau * H - k * np.outer(g, g) - self.c * np.outer(g, H @ xd))
         Ct = self.c * np.outer(g, g)
         return Q, Kt, Ct
 
-    def potential(self, x):
-        return 0.5 * self.k * (self.joint.angle(x).val[0] - self.target) ** 2
+    def potential(self, x, t=None):
+        """Spring energy [J] (of the released share at ``t``; in full if ``t`` is None)."""
+        r = 1.0 if t is None else release_ramp(t, self.release_time)
+        return 0.5 * r * self.k * (self.joint.angle(x).val[0] - self.target) ** 2
 
     def torque(self, x, xd, t):
         th = self.joint.angle(x)
-        return -self.k * (th.val[0] - self.target) - self.c * (th.jac[0] @ xd)
+        k = self.k * release_ramp(t, self.release_time)
+        return -k * (th.val[0] - self.target) - self.c * (th.jac[0] @ xd)
 
     #: the latch engages when the angle is within this distance of the target [rad]
     LATCH_TOL = 1e-10

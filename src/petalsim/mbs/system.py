@@ -233,19 +233,23 @@ class System:
         return self._add_constraint(c, "servo")
 
     def add_torsional_spring_damper(self, joint, stiffness, damping=0.0, target_angle=0.0, latch=False,
-                                    name=None, latch_angle=None) -> ForceHandle:
-        """Torque ``-stiffness (theta - target_angle) - damping theta'`` on a revolute joint.
+                                    name=None, latch_angle=None, release_time=0.0) -> ForceHandle:
+        """Torque ``-r(t) stiffness (theta - target_angle) - damping theta'`` on a revolute joint.
 
         ``stiffness`` [N m/rad] >= 0, ``damping`` [N m s/rad] >= 0. With ``latch=True`` the joint
         locks when the angle reaches ``latch_angle`` (default ``target_angle``; a preloaded spring
         has its free angle beyond the stop) in a perfectly plastic, momentum-conserving impact.
+        ``release_time`` [s] >= 0: the spring's torque rises smoothly from 0 at t = 0 to full at
+        that time (``r(t)``, :func:`petalsim.mbs.forces.release_ramp`; 0 = at once).
         """
         j = self._joint(joint)
         k = _finite("stiffness", stiffness, 0.0)
         c = _finite("damping", damping, 0.0)
         t = _finite("target_angle", target_angle)
+        rt = _finite("release_time", release_time, 0.0)
         la = None if latch_angle is None else _finite("latch_angle", latch_angle)
-        f = TorsionalSpringDamper(self._name(name, f"{j.name}.spring", self._forces), j, k, c, t, bool(latch), la)
+        f = TorsionalSpringDamper(self._name(name, f"{j.name}.spring", self._forces), j, k, c, t, bool(latch), la,
+                                  release_time=rt)
         return self._add_force(f)
 
     def add_joint_torque(self, joint, torque_fn, name=None) -> ForceHandle:

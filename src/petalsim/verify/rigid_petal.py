@@ -44,10 +44,18 @@ def petal_inertia(focal_length=1.0, aperture_radius=0.5, circum_radius=0.175, ar
     return float(areal_density * dA.sum()), float(areal_density * (dA * d2).sum())
 
 
-def elastic_hinge_history(inertia, stiffness, damping, theta0, t, theta_free=0.0):
+def elastic_hinge_history(inertia, stiffness, damping, theta0, t, theta_free=0.0, release_time=0.0):
     """Hinge angle still to go ``theta(t)`` [rad] of a rigid petal under the elastic hinge:
-    ``I theta'' = -K (theta - theta_free) - c theta'``, released at rest at ``theta0``."""
-    def rhs(_, y):
-        return [y[1], (-stiffness * (y[0] - theta_free) - damping * y[1]) / inertia]
-    sol = solve_ivp(rhs, (t[0], t[-1]), [theta0, 0.0], t_eval=t, rtol=1e-11, atol=1e-13, method="DOP853")
+    ``I theta'' = -r(t) K (theta - theta_free) - c theta'``, released at rest at ``theta0``, the
+    spring's share ``r(t)`` rising as ``3 s^2 - 2 s^3``, ``s = t / release_time`` (1 if 0)."""
+    def ramp(tt):
+        if release_time <= 0.0 or tt >= release_time:
+            return 1.0
+        x = max(tt, 0.0) / release_time
+        return x * x * (3.0 - 2.0 * x)
+
+    def rhs(tt, y):
+        return [y[1], (-ramp(tt) * stiffness * (y[0] - theta_free) - damping * y[1]) / inertia]
+    sol = solve_ivp(rhs, (t[0], t[-1]), [theta0, 0.0], t_eval=t, rtol=1e-11, atol=1e-13, method="DOP853",
+                    max_step=release_time / 20 if release_time > 0 else np.inf)
     return sol.y[0], sol.y[1]

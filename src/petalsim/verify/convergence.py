@@ -1,0 +1,219 @@
+"""Mesh convergence of what the telescope reports: the study behind the default mesh.
+
+Three nested meshes per study: the default (level 1), twice (2) and four times (4) finer in
+every direction. Refining a graded line by 2 takes the square root of its growth ratio
+(:func:`petalsim.mesh.graded`), so each finer mesh contains the coarser one. From the three values
+``u1, u2, u4`` the observed order ``p = log2((u1 - u2) / (u2 - u4))`` and the Richardson estimate
+``u_inf = u4 + (u4 - u2) / (2^p - 1)`` (Richardson 1911; Roache 1998, ch. 5) are reported; when the
+differences change sign (not yet asymptotic) the estimate is the finest value and the order is
+NaN. Each row states the default mesh's error against the estimate and its change to the twice
+finer mesh, the two figures the default is chosen by.
+
+Studies:
+
+* :func:`clamped_petal`: petal A1 alone, clamped on its hinge edge, the F-DST laminate: f1..f4
+  and the rim-midpoint (Q0) deflection under 1 N along z;
+* :func:`center_on_hub`: the center mirror on its clamped hub, 1 N along z at JQ0: deflection and
+  f1..f3;
+* :func:`telescope`: presets (elastic-hinge first 1 s, servo 10 s by default): peak |Q0| and
+  |JQ0| deformation of A1 and the peak surface RMS of A1 and C.
+
+The static studies take about a minute; the telescope study hours (its finest mesh has 16 times
+the elements), so ``petalsim verify`` runs it only when asked (``--telescope``).
+"""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from .. import mesh as meshes
+from ..laminate import Laminate
+from ..scenario import Scenario
+from ..shell_model import ShellModel
+
+LEVELS = (1, 2, 4)
+
+
+@dataclass(frozen=True)
+class ConvergenceRow:
+    """One quantity over the refinement levels (SI values)."""
+
+    study: str
+    quantity: str
+    unit: str
+    levels: tuple
+    values: tuple
+    order: float
+    estimate: float
+
+    @property
+    def default_error(self) -> float:
+        """Relative error of the default mesh (level 1) against the estimate."""
+        return abs(self.values[0] - self.estimate) / abs(self.estimate)
+
+    @property
+    def change_to_twice_finer(self) -> float:
+        """Relative change from the default mesh to the twice-finer one."""
+        return abs(self.values[1] - self.values[0]) / abs(self.values[1])
+
+    def as_dict(self) -> dict:
+        d = asdict(self)
+        d.update(default_error=self.default_error, change_to_twice_finer=self.change_to_twice_finer)
+        return d
+
+
+def richardson(u1: float, u2: float, u4: float) -> tuple[float, float]:
+    """Observed order and extrapolated value from three values at h, h/2, h/4."""
+    d1, d2 = u1 - u2, u2 - u4
+    if d2 == 0.0:
+        return math.inf, u4
+    if d1 == 0.0 or d1 * d2 < 0:
+        return math.nan, u4
+    p = math.log2(d1 / d2)
+    if p <= 0.0:
+        return p, u4
+    return p, u4 + (u4 - u2) / (2.0 ** p - 1.0)
+
+
+def _rows(study: str, names: list[tuple[str, str]], values: list[list[float]], levels) -> list[ConvergenceRow]:
+    out = []
+    for j, (q, unit) in enumerate(names):
+        v = tuple(float(x[j]) for x in values)
+        if len(v) >= 3:
+            p, est = richardson(*v[:3])
+        else:
+            p, est = math.nan, v[-1]
+        out.append(ConvergenceRow(study, q, unit, tuple(levels[:len(v)]), v, p, est))
+    return out
+
+
+def _laminate(sc: Scenario) -> Laminate:
+    from ..fdst.model import build_laminate
+    return build_laminate(sc)
+
+
+def refined_mesh_spec(sc: Scenario, level: int) -> dict:
+    """The scenario's mesh refined ``level`` times in every direction (nested, see module doc)."""
+    m = sc.mesh
+    return {"center_n": m.center_n * level, "center_n_radial": m.center_n_radial * level,
+            "center_ratio": m.center_ratio ** (1.0 / level), "petal_n_radial": m.petal_n_radial * level,
+            "petal_n_circ": m.petal_n_circ * level, "petal_ratio": m.petal_ratio ** (1.0 / level)}
+
+
+def _shell(sc: Scenario) -> dict:
+    return dict(quadrature=sc.mesh.quadrature, membrane=sc.mesh.membrane,
+                stabilization=sc.mesh.membrane_stabilization)
+
+
+def clamped_petal(sc: Scenario | None = None, levels=LEVELS) -> list[ConvergenceRow]:
+    """Petal A1 clamped on its hinge edge: f1..f4 [Hz] and the Q0 deflection under 1 N [m]."""
+    sc = sc or Scenario()
+    g, lam = sc.geometry, _laminate(sc)
+    vals = []
+    for L in levels:
+        m = refined_mesh_spec(sc, L)
+        mesh = meshes.paraboloid_petal(g.focal_length, 0.5 * g.center_circumdiameter, g.aperture_radius,
+                                       m["petal_n_radial"], m["petal_n_circ"], 0, m["petal_ratio"])
+        model = ShellModel(mesh, lam, **_shell(sc))
+        model.clamp(mesh.node_sets["hinge_edge"])
+        f = model.modes(4)[0]
+        q0 = mesh.node_sets["rim_mid"]
+        model.add_force(q0, (0.0, 0.0, 1.0))
+        w = model.displacement(model.solve_linear(), q0)[0, 2]
+        vals.append([*f, w])
+    names = [(f"f{i + 1}", "Hz") for i in range(4)] + [("Q0 deflection, 1 N", "m")]
+    return _rows("clamped petal", names, vals, levels)
+
+
+def center_on_hub(sc: Scenario | None = None, levels=LEVELS) -> list[ConvergenceRow]:
+    """The center mirror on its clamped hub: JQ0 deflection under 1 N [m] and f1..f3 [Hz]."""
+    sc = sc or Scenario()
+    g, lam = sc.geometry, _laminate(sc)
+    vals = []
+    for L in levels:
+        m = refined_mesh_spec(sc, L)
+        mesh = meshes.paraboloid_octagon_ring(g.focal_length, 0.5 * g.center_circumdiameter, g.hub_radius,
+                                              m["center_n"], m["center_n_radial"], m["center_ratio"])
+        model = ShellModel(mesh, lam, **_shell(sc))
+        model.clamp(mesh.node_sets["hub"])
+        f = model.modes(3)[0]
+        j = int(mesh.node_sets["edge0"][m["center_n"] // 2])
+        model.add_force([j], (0.0, 0.0, 1.0))
+        w = model.displacement(model.solve_linear(), [j])[0, 2]
+        vals.append([w, *f])
+    names = [("JQ0 deflection, 1 N", "m")] + [(f"f{i + 1}", "Hz") for i in range(3)]
+    return _rows("center on hub", names, vals, levels)
+
+
+#: telescope cases: (preset, simulated time [s])
+TELESCOPE_CASES = (("elastic-hinge", 1.0), ("servo", 10.0))
+
+
+def telescope_peaks(sc: Scenario) -> dict:
+    """Run ``sc`` (no files) and return the peak |Q0|, |JQ0| of A1 and peak surface RMS of A1
+    and C [m], the run's status and its wall time [s]."""
+    from ..fdst.run import run_scenario
+    peaks = {"q0": 0.0, "jq0": 0.0, "rms_A1": 0.0, "rms_C": 0.0}
+
+    def on_output(frame):
+        v = frame.values
+        peaks["q0"] = max(peaks["q0"], abs(float(v["q0_deformation"][0])))
+        peaks["jq0"] = max(peaks["jq0"], abs(float(v["jq0_deformation"][0])))
+        peaks["rms_A1"] = max(peaks["rms_A1"], float(v["surface_rms"][1]))
+        peaks["rms_C"] = max(peaks["rms_C"], float(v["surface_rms"][0]))
+
+    t0 = time.perf_counter()
+    res = run_scenario(sc, on_output=on_output)
+    return dict(peaks, status=res.status, message=res.message, wall_s=time.perf_counter() - t0,
+                steps=res.n_steps)
+
+
+def telescope(cases=TELESCOPE_CASES, levels=LEVELS, progress=None, dt_factor: float = 1.0) -> tuple[list, list]:
+    """The telescope study: rows and the per-run records (mesh, peaks, wall time, status)."""
+    from ..fdst.presets import get_preset
+    rows, runs = [], []
+    for name, t_end in cases:
+        base = get_preset(name)
+        vals = []
+        for L in levels:
+            sc = base.updated({"mesh": refined_mesh_spec(base, L),
+                               "simulation": {"t_end": t_end, "dt": base.simulation.dt * dt_factor},
+                               "output": {"vtu_every": 0, "plots": False}})
+            if progress:
+                progress(f"{name} {t_end:g} s, level {L}")
+            r = telescope_peaks(sc)
+            runs.append(dict(preset=name, t_end=t_end, level=L, dt=sc.simulation.dt, **r))
+            if r["status"] != "completed":
+                break
+            vals.append([r["q0"], r["jq0"], r["rms_A1"], r["rms_C"]])
+        names = [("peak |Q0| deformation, A1", "m"), ("peak |JQ0| deformation, A1", "m"),
+                 ("peak surface RMS, A1", "m"), ("peak surface RMS, C", "m")]
+        rows += _rows(f"{name} ({t_end:g} s)", names, vals, levels)
+    return rows, runs
+
+
+def format_table(rows: list[ConvergenceRow]) -> str:
+    """A Markdown table: values at each level, order, estimate, default error and change."""
+    lines = ["| study | quantity | default | 2x finer | 4x finer | order | Richardson | default vs estimate | default vs 2x |",
+             "| --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
+    for r in rows:
+        scale, unit = _display(r.unit, max(abs(v) for v in r.values))
+        vals = [f"{v * scale:.4g}" for v in r.values] + ["-"] * (3 - len(r.values))
+        order = "-" if not math.isfinite(r.order) else f"{r.order:.2f}"
+        lines.append(f"| {r.study} | {r.quantity} [{unit}] | " + " | ".join(vals)
+                     + f" | {order} | {r.estimate * scale:.4g} | {100 * r.default_error:.2f}% | "
+                     f"{100 * r.change_to_twice_finer:.2f}% |")
+    return "\n".join(lines)
+
+
+def _display(unit: str, size: float) -> tuple[float, str]:
+    if unit != "m":
+        return 1.0, unit
+    if size >= 1e-3:
+        return 1e3, "mm"
+    if size >= 1e-6:
+        return 1e6, "um"
+    return 1e9, "nm"
