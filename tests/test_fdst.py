@@ -87,3 +87,19 @@ def test_run_cli_writes_results_plots_and_animation(tmp_path):
     assert np.abs(ds.q0_deformation.values[0]).max() < 1e-12
     assert np.abs(ds.surface_rms.values[0]).max() < 1e-12
     assert (out / "mirror.pvd").exists() and list(out.glob("*.png"))
+
+
+def test_default_bracket_mass_changes_no_reported_figure():
+    """The paper's hinges are massless: the default hinge brackets (0.2 g each) against brackets
+    ten times lighter change every reported peak by less than 0.5% (5 g brackets moved the
+    satellite's displacement by 1.9% and the center force by 3.2%)."""
+    def peaks(mass):
+        _, v = _run("strategy-a1", 0.3, 2e-3, mass={"hinge_bracket": mass})
+        return {"satellite z": np.abs(v["satellite_displacement"][:, 2]).max(),
+                "Q0": np.abs(v["q0_deformation"][:, 0]).max(), "JQ0": np.abs(v["jq0_deformation"][:, 0]).max(),
+                "surface RMS A1": v["surface_rms"][:, 1].max(), "pointing": v["pointing_deviation"].max(),
+                "center force": np.abs(v["center_force"]).max(), "hinge torque": np.abs(v["hinge_torque"][:, 0]).max()}
+    default = get_preset("strategy-a1").mass.hinge_bracket
+    a, b = peaks(default), peaks(default / 10)
+    for k in a:
+        assert a[k] == pytest.approx(b[k], rel=5e-3), k

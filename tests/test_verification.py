@@ -3,7 +3,8 @@
 Each case compares against a published or closed-form reference (cited in
 ``petalsim/verify/references.py`` and in each case's docstring) with the tolerance the issue
 sets: Navier 1%, Sze et al. (2004) cantilever and slit plate 2%, pinched cylinder 3%,
-MacNeal-Harder hemisphere 2%, rigid-body/orientation/tangent checks to round-off.
+MacNeal-Harder hemisphere 10% on the 4 x 4 quarter and 2% from 8 x 8, patch tests and
+rigid-body/orientation/tangent checks to round-off.
 """
 import json
 
@@ -32,9 +33,13 @@ def test_hemisphere_mesh_convergence_is_monotone_and_converges():
 
 
 def test_verify_cli_writes_json(tmp_path, monkeypatch):
+    from petalsim.verify import convergence
     monkeypatch.setattr(cases, "CASES", (cases.t300_reduced_stiffness, cases.rigid_body_motion))
     full_table = cases.hemisphere_convergence
     monkeypatch.setattr(cases, "hemisphere_convergence", lambda: full_table(ns=(4,)))
+    petal = convergence.clamped_petal
+    monkeypatch.setattr(convergence, "clamped_petal", lambda: petal(levels=(1, 2)))
+    monkeypatch.setattr(convergence, "center_on_hub", lambda: [])
     out = tmp_path / "v.json"
     assert main(["verify", "--json", str(out)]) == 0
     data = json.loads(out.read_text())
@@ -43,3 +48,6 @@ def test_verify_cli_writes_json(tmp_path, monkeypatch):
     for c in data["checks"]:
         assert {"computed", "reference", "rel_error", "passed"} <= set(c)
     assert data["hemisphere_convergence"][0]["n"] == 4
+    rows = data["telescope_convergence"]
+    assert rows[0]["study"] == "clamped petal" and rows[0]["quantity"] == "f1"
+    assert len(rows[0]["values"]) == 2 and rows[0]["change_to_twice_finer"] < 0.02

@@ -1,6 +1,6 @@
 """The ``petalsim`` command line: a thin layer over the library.
 
-    petalsim verify [--json FILE]     run the element verification cases and print the report
+    petalsim verify [--json FILE] [--telescope]   verification cases and mesh convergence
     petalsim presets                  list the built-in scenarios, one line each, name first
     petalsim schema [--markdown]      every scenario key: default, unit, allowed values, meaning
     petalsim run [SCENARIO.toml | --preset NAME] --out DIR [--t-end S] [--save-scenario FILE]
@@ -35,16 +35,27 @@ def _cmd_verify(args) -> int:
         checks.extend(result)
         print(f"     ({case.__name__}: {time.perf_counter() - t:.1f} s)", flush=True)
     print("\nMesh convergence, pinched hemisphere (MacNeal & Harder 1985, u_A ref. 0.094):")
-    print(f"{'n x n':>7s} {'dofs':>7s} {'u_A full':>11s} {'u_A reduced':>12s} {'err full':>9s}")
+    print(f"{'n x n':>7s} {'dofs':>7s} {'u_A assumed':>12s} {'u_A compatible':>15s} {'err assumed':>12s}")
     table = cases.hemisphere_convergence()
     for n, ndof, uf, ur, err in table:
-        print(f"{n:>7d} {ndof:>7d} {uf:>11.6f} {ur:>12.6f} {err:>9.2e}")
+        print(f"{n:>7d} {ndof:>7d} {uf:>12.6f} {ur:>15.6f} {err:>12.2e}")
+    from .verify import convergence
+    print("\nTelescope mesh convergence (default mesh, twice and four times finer; Richardson):")
+    rows = convergence.clamped_petal() + convergence.center_on_hub()
+    runs = []
+    if args.telescope:
+        print("  (the telescope presets: hours on 2 cores)", flush=True)
+        trows, runs = convergence.telescope(progress=lambda msg: print(f"  running {msg}", flush=True))
+        rows += trows
+    print(convergence.format_table(rows))
     n_fail = sum(not c.passed for c in checks)
     print(f"\n{len(checks) - n_fail} passed, {n_fail} failed ({time.perf_counter() - t0:.0f} s)")
     if args.json:
         payload = {"checks": [c.as_dict() for c in checks],
-                   "hemisphere_convergence": [dict(zip(("n", "n_dof", "u_full", "u_reduced", "rel_error_full"), r))
-                                              for r in table]}
+                   "hemisphere_convergence": [dict(zip(("n", "n_dof", "u_assumed", "u_compatible",
+                                                        "rel_error_assumed"), r)) for r in table],
+                   "telescope_convergence": [r.as_dict() for r in rows],
+                   "telescope_runs": runs}
         with open(args.json, "w") as fh:
             json.dump(payload, fh, indent=1, default=float)
         print(f"wrote {args.json}")
@@ -230,6 +241,8 @@ def build_parser() -> argparse.ArgumentParser:
     sub = p.add_subparsers(dest="command", required=True)
     v = sub.add_parser("verify", help="run the element verification cases against references")
     v.add_argument("--json", metavar="FILE", help="also write every check as JSON")
+    v.add_argument("--telescope", action="store_true",
+                   help="also run the telescope presets' mesh convergence study (hours)")
     v.set_defaults(func=_cmd_verify)
     pr = sub.add_parser("presets", help="list the built-in scenarios (name first)")
     pr.set_defaults(func=_cmd_presets)

@@ -59,6 +59,9 @@ class FdstObserver:
         self.slices = [sysm.coordinate_slice(h) for h in self.bodies]
         self.sc_slice = None if model.spacecraft is None else sysm.coordinate_slice(model.spacecraft)
         self.bracket_slices = [sysm.coordinate_slice(h) for h in model.brackets]
+        # every hinge bracket (both sides): part of the mirror when its momentum rate is summed
+        self.all_brackets = [(sysm.coordinate_slice(h), sysm.body_mass(h)) for h in sysm.bodies()
+                             if h.name.startswith("bracket_")]
         geo = model.geometry
         self.focal_length = geo.focal_length
         self.meshes = [geo.center_mesh] + [geo.petal_mesh(k) for k in range(8)]
@@ -177,11 +180,14 @@ class FdstObserver:
         return x[:3] + rotation_matrix(x[3:7]) @ self.m.satellite_offset
 
     def mirror_momentum_rate(self, acc):
-        """d/dt of the mirror's linear momentum [N]: the force the support exerts on it."""
+        """d/dt of the linear momentum of the mirror (shells and hinge brackets) [N]: the force
+        the hub exerts on it."""
         total = np.zeros(3)
         for i, Mh in enumerate(self.mass_h):
             A = acc[self.slices[i]].reshape(-1, 3)
             total += (Mh @ A)[0::3].sum(axis=0)     # position-coefficient rows (partition of unity)
+        for sl, m in self.all_brackets:
+            total += m * acc[sl][:3]
         return total
 
 

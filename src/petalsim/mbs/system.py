@@ -75,6 +75,17 @@ class System:
     def n_coordinates(self) -> int:
         return self._n
 
+    def bodies(self) -> tuple:
+        """Handles of every body except the ground, in the order they were added."""
+        return tuple(self._handles[1:])
+
+    def body_mass(self, body) -> float:
+        """Mass [kg] of a rigid body or shell (handle)."""
+        b = self._body(body)
+        if b.kind == "ground":
+            raise InputError("body: the ground has no mass")
+        return float(b.mass) if b.kind == "rigid" else float(b.element.mass)
+
     def coordinate_slice(self, body) -> slice:
         """Where the coordinates of ``body`` (a handle) sit in the system's coordinate vector:
         rigid bodies ``(r (3) [m], Euler parameters (4))``, shells their element-set vector."""
