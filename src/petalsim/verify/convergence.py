@@ -15,8 +15,9 @@ Studies:
   and the rim-midpoint (Q0) deflection under 1 N along z;
 * :func:`center_on_hub`: the center mirror on its clamped hub, 1 N along z at JQ0: deflection and
   f1..f3;
-* :func:`telescope`: presets (elastic-hinge first 1 s, servo 10 s by default): peak |Q0| and
-  |JQ0| deformation of A1 and the peak surface RMS of A1 and C.
+* :func:`telescope`: the presets' peak |Q0| and |JQ0| deformation of A1 and peak surface RMS
+  of A1 and C, over a window that holds the peaks (:data:`TELESCOPE_CASES`), and the change of
+  the default mesh's peaks at half the time step.
 
 The static studies take about a minute; the telescope study hours (its finest mesh has 16 times
 the elements), so ``petalsim verify`` runs it only when asked (``--telescope``).
@@ -148,8 +149,12 @@ def center_on_hub(sc: Scenario | None = None, levels=LEVELS) -> list[Convergence
     return _rows("center on hub", names, vals, levels)
 
 
-#: telescope cases: (preset, simulated time [s])
-TELESCOPE_CASES = (("elastic-hinge", 1.0), ("servo", 10.0))
+#: telescope cases: (preset, simulated window [s], refinement levels). The elastic hinge's peaks
+#: fall at 0.05-0.07 s (after its release), identical over its first second; the servo's at
+#: 4.3 s (the deceleration of the cycloidal law), and after 6 s everything stays below 3% of
+#: them (measured on the default mesh over the preset's 10 s). Four times finer is 16 times the
+#: elements: the servo's 6 s at that level would take a day on 2 cores and is not run.
+TELESCOPE_CASES = (("elastic-hinge", 0.15, (1, 2, 4)), ("servo", 6.0, (1, 2)))
 
 
 def telescope_peaks(sc: Scenario) -> dict:
@@ -171,41 +176,85 @@ def telescope_peaks(sc: Scenario) -> dict:
                 steps=res.n_steps)
 
 
-def telescope(cases=TELESCOPE_CASES, levels=LEVELS, progress=None, dt_factor: float = 1.0) -> tuple[list, list]:
-    """The telescope study: rows and the per-run records (mesh, peaks, wall time, status)."""
+PEAKS = (("q0", "peak |Q0| deformation, A1"), ("jq0", "peak |JQ0| deformation, A1"),
+         ("rms_A1", "peak surface RMS, A1"), ("rms_C", "peak surface RMS, C"))
+
+
+def _scenario(name: str, t_end: float, level: int, dt_factor: float = 1.0) -> Scenario:
     from ..fdst.presets import get_preset
+    base = get_preset(name)
+    return base.updated({"mesh": refined_mesh_spec(base, level),
+                         "simulation": {"t_end": t_end, "dt": base.simulation.dt * dt_factor},
+                         "output": {"vtu_every": 0, "plots": False}})
+
+
+def telescope(cases=TELESCOPE_CASES, progress=None) -> tuple[list, list]:
+    """The telescope study: rows (the levels of each case, and the default mesh at half the
+    step as its own row) and the per-run records (preset, level, dt, peaks, wall time, status)."""
     rows, runs = [], []
-    for name, t_end in cases:
-        base = get_preset(name)
+    for name, t_end, levels in cases:
         vals = []
         for L in levels:
-            sc = base.updated({"mesh": refined_mesh_spec(base, L),
-                               "simulation": {"t_end": t_end, "dt": base.simulation.dt * dt_factor},
-                               "output": {"vtu_every": 0, "plots": False}})
             if progress:
-                progress(f"{name} {t_end:g} s, level {L}")
+                progress(f"{name} {t_end:g} s, mesh level {L}")
+            sc = _scenario(name, t_end, L)
             r = telescope_peaks(sc)
             runs.append(dict(preset=name, t_end=t_end, level=L, dt=sc.simulation.dt, **r))
             if r["status"] != "completed":
                 break
-            vals.append([r["q0"], r["jq0"], r["rms_A1"], r["rms_C"]])
-        names = [("peak |Q0| deformation, A1", "m"), ("peak |JQ0| deformation, A1", "m"),
-                 ("peak surface RMS, A1", "m"), ("peak surface RMS, C", "m")]
-        rows += _rows(f"{name} ({t_end:g} s)", names, vals, levels)
+            vals.append([r[k] for k, _ in PEAKS])
+        rows += _rows(f"{name} ({t_end:g} s)", [(q, "m") for _, q in PEAKS], vals, levels)
+        if progress:
+            progress(f"{name} {t_end:g} s, default mesh, half the step")
+        sc = _scenario(name, t_end, 1, 0.5)
+        r = telescope_peaks(sc)
+        runs.append(dict(preset=name, t_end=t_end, level=1, dt=sc.simulation.dt, **r))
+        if vals and r["status"] == "completed":
+            rows += [StepRow(f"{name} ({t_end:g} s)", q, "m", vals[0][i], r[k])
+                     for i, (k, q) in enumerate(PEAKS)]
     return rows, runs
 
 
-def format_table(rows: list[ConvergenceRow]) -> str:
-    """A Markdown table: values at each level, order, estimate, default error and change."""
+@dataclass(frozen=True)
+class StepRow:
+    """A quantity on the default mesh at the preset's step and at half of it."""
+
+    study: str
+    quantity: str
+    unit: str
+    value: float
+    value_half_step: float
+
+    @property
+    def change_at_half_step(self) -> float:
+        return abs(self.value_half_step - self.value) / abs(self.value_half_step)
+
+    def as_dict(self) -> dict:
+        d = asdict(self)
+        d["change_at_half_step"] = self.change_at_half_step
+        return d
+
+
+def format_table(rows: list) -> str:
+    """A Markdown table: values at each level, order, estimate, default error and change (and,
+    for the half-step rows, the two values and their difference)."""
     lines = ["| study | quantity | default | 2x finer | 4x finer | order | Richardson | default vs estimate | default vs 2x |",
              "| --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
-    for r in rows:
+    steps = [r for r in rows if isinstance(r, StepRow)]
+    for r in (r for r in rows if not isinstance(r, StepRow)):
         scale, unit = _display(r.unit, max(abs(v) for v in r.values))
         vals = [f"{v * scale:.4g}" for v in r.values] + ["-"] * (3 - len(r.values))
         order = "-" if not math.isfinite(r.order) else f"{r.order:.2f}"
         lines.append(f"| {r.study} | {r.quantity} [{unit}] | " + " | ".join(vals)
                      + f" | {order} | {r.estimate * scale:.4g} | {100 * r.default_error:.2f}% | "
                      f"{100 * r.change_to_twice_finer:.2f}% |")
+    if steps:
+        lines += ["", "| study | quantity | default mesh, preset step | half the step | change |",
+                  "| --- | --- | --- | --- | --- |"]
+        for r in steps:
+            scale, unit = _display(r.unit, abs(r.value))
+            lines.append(f"| {r.study} | {r.quantity} [{unit}] | {r.value * scale:.4g} | "
+                         f"{r.value_half_step * scale:.4g} | {100 * r.change_at_half_step:.2f}% |")
     return "\n".join(lines)
 
 

@@ -1,0 +1,63 @@
+"""Surface figures are area integrals (petalsim.fdst.metrics): checked against analytic ones."""
+import numpy as np
+import pytest
+
+import petalsim as ps
+from petalsim.elements import KirchhoffShell
+from petalsim.fdst import metrics as mt
+
+F, RC, AP = 1.0, 0.175, 0.5
+
+
+def _petal_region_integral(fn, n=400):
+    """``int fn(r) dA`` over the exact petal A1 region on z = r^2/(4f) (polar quadrature)."""
+    xe = RC * np.cos(np.pi / 8)
+    px, pw = np.polynomial.legendre.leggauss(n)
+    phi, wphi = (np.pi / 8) * px, (np.pi / 8) * pw
+    r0 = xe / np.cos(phi)
+    r = r0[:, None] + (AP - r0[:, None]) * 0.5 * (px[None, :] + 1)
+    wr = 0.5 * (AP - r0)[:, None] * pw[None, :]
+    dA = wphi[:, None] * wr * r * np.sqrt(1 + r ** 2 / (4 * F ** 2))
+    return float((dA * fn(r)).sum()), float(dA.sum())
+
+
+@pytest.mark.parametrize("n, tol", [((6, 8, 1.3), 5e-3), ((4, 4, 1.0), 1e-2)])
+def test_area_weighted_rms_of_a_defocus_equals_its_integral(n, tol):
+    """The deviation of a paraboloid of focal length 1.001 f from the ideal one over petal A1:
+    the quadrature-point RMS equals the exact area integral within 0.5% on the default mesh (1%
+    on a 4 x 4 mesh, whose rim is a polygon of four chords) (an average over nodes, whose areas
+    differ ninefold on a graded petal, does not)."""
+    mesh = ps.mesh.paraboloid_petal(F, RC, AP, n[0], n[1], 0, n[2])
+    el = KirchhoffShell(mesh, ps.Laminate.isotropic(E=1e9, nu=0.3, density=1.0, thickness=1e-3))
+    rule = el.surface_rule(4)
+    f2 = 1.001 * F
+    X = rule.points.reshape(-1, 3)
+    y = X.copy()
+    r2 = X[:, 0] ** 2 + X[:, 1] ** 2
+    y[:, 2] = r2 / (4 * f2)
+    d = mt.paraboloid_deviation(y, F)
+    got = mt.weighted_rms(d, rule.weights.ravel())
+    exact_d = lambda r: (r * r / (4 * f2) - r * r / (4 * F)) / np.sqrt(1 + r * r / (4 * F ** 2))
+    I2, A = _petal_region_integral(lambda r: exact_d(r) ** 2)
+    assert got == pytest.approx(np.sqrt(I2 / A), rel=tol)
+    assert rule.weights.sum() == pytest.approx(A, rel=tol)
+    # nodes are not an area rule: the plain nodal mean misses by far more on the graded petal
+    rn = np.linalg.norm(mesh.chart, axis=1)
+    nodal = np.sqrt(np.mean(exact_d(rn) ** 2))
+    if n[2] != 1.0:
+        assert abs(nodal / np.sqrt(I2 / A) - 1) > 0.02
+
+
+def test_piston_tip_tilt_removal_and_rigid_fit():
+    rng = np.random.default_rng(4)
+    xy = rng.uniform(-0.5, 0.5, (500, 2))
+    w = rng.uniform(0.5, 2.0, 500)
+    d = 3e-6 + 2e-6 * xy[:, 0] - 1e-6 * xy[:, 1]
+    assert mt.weighted_rms(d, w, xy) < 1e-18
+    assert mt.weighted_rms(d, w) > 1e-6
+    # a rigidly moved surface has zero RMS after the best fit, whatever the weights
+    X = np.column_stack([xy, (xy ** 2).sum(1) / 4])
+    N = np.tile([0.0, 0.0, 1.0], (500, 1))
+    from scipy.spatial.transform import Rotation
+    Q = Rotation.from_rotvec([0.3, -0.2, 0.9]).as_matrix()
+    assert mt.surface_rms(X, N, X @ Q.T + [0.1, 2.0, -3.0], w) < 1e-13
