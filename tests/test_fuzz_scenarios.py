@@ -63,6 +63,7 @@ INF = math.inf
 # ---- units: SI factor and dimension --------------------------------------------------------
 UNITS = {
     "mm": (1e-3, "length"), "m": (1.0, "length"), "cm": (1e-2, "length"), "um": (1e-6, "length"),
+    "nm": (1e-9, "length"),
     "kg": (1.0, "mass"), "g": (1e-3, "mass"),
     "s": (1.0, "time"), "ms": (1e-3, "time"), "min": (60.0, "time"),
     "deg": (DEG, "angle"), "rad": (1.0, "angle"), "mrad": (1e-3, "angle"), "arcmin": (DEG / 60, "angle"),
@@ -162,10 +163,18 @@ SPEC = {
     "output.every": F("int", None, 10, lo=1),
     "output.vtu_every": F("int", None, 5, lo=0),
     "output.plots": F("bool", default=True),
+    "optics.enabled": F("bool", default=True),
+    "optics.wavelength": F("float", "nm", 633.0, **POS),
+    "optics.n_zernike": F("int", None, 36, lo=3, hi=105),
+    "optics.psf": F("bool", default=False),
+    "optics.pupil_samples": F("int", None, 128, lo=32, hi=512),
+    "optics.map_times": F("angles", "s", (), **NONNEG),
+    "modes.every": F("float", "s", 0.0, **NONNEG),
+    "modes.count": F("int", None, 12, lo=1, hi=200),
 }
 TABLES = {  # table path -> its keys
     "": ["name", "description", "support", "geometry", "mass", "laminate", "mesh", "petals",
-         "elastic", "servo", "simulation", "output"],
+         "elastic", "servo", "simulation", "output", "optics", "modes"],
     "petals": list(PETALS),
 }
 for _p in SPEC:
@@ -448,6 +457,21 @@ def valid_scenario(draw):
         put("output.vtu_every", pk.integer(0, 100))
     if maybe():
         put("output.plots", pk.boolean())
+    if maybe():
+        put("optics.wavelength", *quantity(pk, "nm", 1e-7, 2e-5, log=True))
+    if maybe():
+        put("optics.n_zernike", pk.integer(3, 105))
+    if maybe():
+        put("optics.psf", pk.boolean())
+    if maybe():
+        put("optics.pupil_samples", pk.integer(32, 512))
+    if maybe():
+        times = [quantity(pk, "s", 0.0, 10.0, edges=(0.0,)) for _ in range(pk.integer(0, 3))]
+        put("optics.map_times", [a for a, _ in times], tuple(b for _, b in times))
+    if maybe():
+        put("modes.every", *quantity(pk, "s", 1e-3, 10.0, log=True, edges=(0.0,)))
+    if maybe():
+        put("modes.count", pk.integer(1, 200))
     return doc, exp
 
 
@@ -547,7 +571,7 @@ def broken_scenario(draw, category):
         return doc, category, path
     if category == "table type":
         tables = ["geometry", "mass", "laminate", "mesh", "petals", "elastic", "servo", "simulation",
-                  "output", "laminate.custom"] + [f"petals.{n}" for n in PETALS]
+                  "output", "optics", "modes", "laminate.custom"] + [f"petals.{n}" for n in PETALS]
         path = uniform(draw, tables)
         del_path(doc, path)
         set_path(doc, path, uniform(draw, [5, "x", [1, 2], True, 1.5]))

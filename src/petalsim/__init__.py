@@ -20,6 +20,7 @@ from .solvers import NewtonOptions, Status
 from .fdst.scenario import Scenario, load_scenario
 from .fdst.presets import PRESETS, get_preset
 from .fdst.run import run
+from .fdst.modes import modes
 from .io.netcdf import open_results
 from .plots import plot
 from .sweep import sweep

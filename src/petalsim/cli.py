@@ -213,6 +213,42 @@ def _cmd_run(args) -> int:
     return {"completed": 0, "interrupted": 130}.get(status, 1)
 
 
+def _cmd_modes(args) -> int:
+    from .fdst.modes import format_modes, modes
+    from .units import deg_to_rad
+
+    if args.scenario and args.preset:
+        raise InputError("give either a scenario file or --preset, not both")
+    if not args.scenario and not args.preset:
+        raise InputError("give a scenario file or --preset NAME (petalsim presets lists them)")
+    if args.preset:
+        from .fdst.presets import get_preset
+        try:
+            sc = get_preset(args.preset)
+        except InputError as exc:
+            raise InputError(f"--{exc}") from None
+    else:
+        from .fdst.scenario import load_scenario
+        sc = load_scenario(args.scenario)
+    if args.out is not None:
+        out = Path(args.out)
+        if out.exists() and not out.is_dir() or not out.exists() and not out.parent.is_dir():
+            raise InputError(f"--out: cannot write into {out} (not a folder, or its parent does not exist)")
+    angle = None if args.at_angle is None else deg_to_rad(args.at_angle)
+    try:
+        ds = modes(sc, at_angle=angle, deployed=args.deployed, count=args.count, out=args.out,
+                   force=args.force)
+    except InputError as exc:
+        msg = str(exc).replace("at_angle:", "--at-angle:").replace("count:", "--count:")
+        raise InputError(msg) from None
+    print(f"petalsim modes: {sc.name}, {ds.attrs['state']} ({sc.support}; {ds.attrs['linearization']})")
+    for line in format_modes(ds):
+        print(f"  {line}")
+    if args.out is not None:
+        print(f"  files: {Path(args.out) / 'modes.nc'}, {Path(args.out) / 'modes.vtu'}")
+    return 0
+
+
 def _cmd_sweep(args) -> int:
     from .sweep import load_sweep, sweep
 
@@ -267,6 +303,20 @@ def build_parser() -> argparse.ArgumentParser:
                    help="threads of the shell kernel (default: PETALSIM_THREADS, else every core); "
                         "results do not depend on it")
     r.set_defaults(func=_cmd_run)
+    mo = sub.add_parser("modes", help="natural frequencies and mode shapes of the telescope at an opening, no run",
+                        description="Natural frequencies and mode shapes of the constrained telescope "
+                                    "linearized about the stress-free mirror at rest at an opening angle.")
+    mo.add_argument("scenario", nargs="?", metavar="SCENARIO.toml", help="scenario file")
+    mo.add_argument("--preset", metavar="NAME", help="a built-in scenario (petalsim presets)")
+    where = mo.add_mutually_exclusive_group()
+    where.add_argument("--at-angle", type=float, metavar="DEG",
+                       help="the deploying petals at this opening angle [deg] (0 folded); default: the folded start")
+    where.add_argument("--deployed", action="store_true", help="every petal deployed, hinges locked")
+    mo.add_argument("--count", type=int, metavar="N", help="number of modes (default: modes.count)")
+    mo.add_argument("--out", "-o", metavar="DIR", help="also write DIR/modes.nc and DIR/modes.vtu")
+    mo.add_argument("--force", action="store_true", help="replace the files of an earlier run in DIR")
+    mo.set_defaults(func=_cmd_modes)
+
     sw = sub.add_parser("sweep", help="run a parameter sweep on Dask (local cluster or a scheduler)",
                         description="Run every point of a sweep file (the product of its axes) as "
                         "one run on a Dask worker: DIR/sweep.nc, DIR/plots/<metric>.png, "

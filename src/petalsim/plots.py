@@ -23,7 +23,7 @@ import numpy as np
 
 from . import units
 
-__all__ = ["write_plots", "plot", "PLOTS"]
+__all__ = ["write_plots", "plot", "PLOTS", "plot_zernike", "plot_surface_maps", "plot_frequencies"]
 
 log = logging.getLogger(__name__)
 
@@ -65,6 +65,12 @@ PLOTS = (
     PlotSpec("surface_rms.png", "Surface RMS error",
              ("surface_rms",), "um", "RMS (own rigid motion removed)",
              panels=("surface_rms_total", "surface_rms_total_ptt")),
+    PlotSpec("strehl.png", "Strehl ratio of the deployed aperture", ("strehl", "strehl_psf"), "1",
+             "Strehl ratio", panels=("wavefront_rms",)),
+    PlotSpec("segment_piston.png", "Petal piston relative to the best-fit whole mirror",
+             ("segment_piston",), "nm", "piston (surface)"),
+    PlotSpec("segment_tilt.png", "Petal tip (x slope) and tilt (y slope) relative to the best-fit whole mirror",
+             ("segment_tip", "segment_tilt"), "arcsec", "slope"),
     PlotSpec("energy.png", "Total mechanical energy", ("energy",), "J", "energy"),
     PlotSpec("momentum_linear.png", "Linear momentum, change since start", ("momentum_linear",),
              "kg m/s", "momentum change", relative=True),
@@ -154,7 +160,9 @@ def _plot(ds, spec: PlotSpec, path: Path, title_suffix: str) -> bool:
     if not _draw(axes[0], ds, spec.variables, spec):
         return False
     if panel:
-        side = PlotSpec(spec.file, "", tuple(panel), spec.unit, "RMS of the deployed aperture")
+        side = (PlotSpec(spec.file, "", tuple(panel), "nm", "RMS wavefront error")
+                if panel == ["wavefront_rms"] else
+                PlotSpec(spec.file, "", tuple(panel), spec.unit, "RMS of the deployed aperture"))
         _draw(axes[1], ds, panel, side)
     fig.suptitle(spec.title + title_suffix, fontsize=10)
     fig.savefig(path, dpi=110)
@@ -193,11 +201,101 @@ def write_plots(results, out_dir, specs=PLOTS) -> list[Path]:
     name = ds.attrs.get("scenario_name", "")
     suffix = f" — {name}" if name else ""
     written = []
-    for spec in specs:
-        path = out / spec.file
+    drawers = [(spec.file, lambda path, spec=spec: _plot(ds, spec, path, suffix)) for spec in specs]
+    if specs is PLOTS:
+        drawers += [("zernike.png", lambda path: plot_zernike(ds, path, suffix)),
+                    ("surface_error_map.png", lambda path: plot_surface_maps(ds, path, suffix)),
+                    ("frequencies.png", lambda path: plot_frequencies(ds, path, suffix))]
+    for file, draw in drawers:
+        path = out / file
         try:
-            if _plot(ds, spec, path, suffix):
+            if draw(path):
                 written.append(path)
         except Exception as exc:        # one broken variable must not lose the other plots
-            log.warning("plot %s skipped: %s: %s", spec.file, type(exc).__name__, exc)
+            log.warning("plot %s skipped: %s: %s", file, type(exc).__name__, exc)
     return written
+
+
+def _length_unit(peak: float) -> str:
+    return "nm" if peak < 1e-6 else ("um" if peak < 1e-3 else "mm")
+
+
+def plot_zernike(ds, path, suffix: str = "", n_leading: int = 8) -> bool:
+    """The ``n_leading`` Zernike coefficients with the largest magnitude over the run, over time."""
+    if "zernike" not in ds.data_vars or not np.isfinite(ds["zernike"].values).any():
+        return False
+    from matplotlib.figure import Figure
+    z = np.asarray(ds["zernike"].values, float)
+    peak = np.nanmax(np.abs(z), axis=0)
+    lead = np.argsort(np.nan_to_num(peak, nan=-1.0))[::-1][:n_leading]
+    unit = _length_unit(float(np.nanmax(peak)))
+    f = _factor(unit)
+    names = ds["zernike_name"].values if "zernike_name" in ds else [str(j + 1) for j in range(z.shape[1])]
+    t = np.asarray(ds["time"].values, float)
+    fig = Figure(figsize=(7.5, 4.2), layout="constrained")
+    ax = fig.add_subplot()
+    for j in sorted(lead):
+        ax.plot(t, z[:, j] * f, lw=1.2, label=f"Z{j + 1} {names[j]}")
+    ax.set_xlabel("time [s]")
+    ax.set_ylabel(f"coefficient (surface RMS) [{unit}]")
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=7, ncols=2)
+    fig.suptitle("Leading Zernike terms of the surface error (Noll)" + suffix, fontsize=10)
+    fig.savefig(path, dpi=110)
+    return True
+
+
+def plot_surface_maps(ds, path, suffix: str = "") -> bool:
+    """The surface error maps at their times, side by side on one colour scale."""
+    if "surface_error_map" not in ds.data_vars:
+        return False
+    from matplotlib.figure import Figure
+    maps = np.asarray(ds["surface_error_map"].values, float)
+    if not np.isfinite(maps).any():
+        return False
+    peak = float(np.nanmax(np.abs(maps)))
+    unit = _length_unit(peak)
+    f = _factor(unit)
+    x = np.asarray(ds["pupil_x"].values, float) * 1e3
+    ext = (x[0], x[-1], x[0], x[-1])
+    n = len(maps)
+    fig = Figure(figsize=(3.6 * n + 1.2, 3.8), layout="constrained")
+    axes = np.atleast_1d(fig.subplots(1, n))
+    for ax, m, t in zip(axes, maps, ds["map_time"].values):
+        im = ax.imshow(m * f, origin="lower", extent=ext, cmap="RdBu_r", vmin=-peak * f, vmax=peak * f)
+        ax.set_title(f"t = {float(t):.3g} s", fontsize=9)
+        ax.set_xlabel("x [mm]")
+        ax.set_aspect("equal")
+    axes[0].set_ylabel("y [mm]")
+    fig.colorbar(im, ax=list(axes), label=f"surface error normal to the paraboloid [{unit}]")
+    fig.suptitle("Surface error of the deployed aperture" + suffix, fontsize=10)
+    fig.savefig(path, dpi=110)
+    return True
+
+
+def plot_frequencies(ds, path, suffix: str = "") -> bool:
+    """Natural frequencies against the mean opening angle of the moving petals (against time
+    when no petal moves)."""
+    if "frequency" not in ds.data_vars or ds.sizes.get("time_modes", 0) == 0:
+        return False
+    from matplotlib.figure import Figure
+    fr = np.asarray(ds["frequency"].values, float)
+    ang = np.asarray(ds["modes_opening_angle"].values, float)
+    moving = np.ptp(ang, axis=0) > 1e-9 if len(ang) > 1 else np.zeros(ang.shape[1], bool)
+    if moving.any():
+        x, xlabel = np.degrees(ang[:, moving].mean(axis=1)), "opening angle of the moving petals [deg]"
+    else:
+        x, xlabel = np.asarray(ds["time_modes"].values, float), "time [s]"
+    fig = Figure(figsize=(7.5, 4.2), layout="constrained")
+    ax = fig.add_subplot()
+    elastic = fr > 1e-2            # the rigid-body modes of a free-floating system sit at zero
+    for k in range(fr.shape[1]):
+        ax.plot(x, np.where(elastic[:, k], fr[:, k], np.nan), "o-", ms=3, lw=0.8, label=f"mode {k + 1}")
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel("frequency [Hz]")
+    ax.grid(True, alpha=0.3)
+    if fr.shape[1] <= 12:
+        ax.legend(fontsize=7, ncols=3)
+    fig.suptitle("Natural frequencies along the deployment" + suffix, fontsize=10)
+    fig.savefig(path, dpi=110)
+    return True

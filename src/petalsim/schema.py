@@ -85,11 +85,12 @@ class Param:
     doc: str
     unit: str | None = None          # display unit; a tuple of units for table columns
     check: Constraint | None = None
+    empty_ok: bool = False           # a list of numbers that may be empty
 
 
-def param(default=MISSING, *, doc: str, unit=None, check=None, factory=MISSING):
+def param(default=MISSING, *, doc: str, unit=None, check=None, factory=MISSING, empty_ok=False):
     return field(default=default, default_factory=factory,
-                 metadata={"param": Param(doc=doc, unit=unit, check=check)})
+                 metadata={"param": Param(doc=doc, unit=unit, check=check, empty_ok=empty_ok)})
 
 
 def si(value, unit):
@@ -190,7 +191,7 @@ def _parse_value(t, v, p, meta, dflt):
     origin, args = typing.get_origin(t), typing.get_args(t)
     if origin is tuple and args == (float, ...):
         items = v if isinstance(v, list) else [v]
-        if not items:
+        if not items and not meta.empty_ok:
             raise InputError(f"{p}: expected a value or a non-empty list, got []")
         return tuple(units.to_si(x, meta.unit, name=f"{p}[{i}]" if isinstance(v, list) else p)
                      for i, x in enumerate(items))

@@ -17,7 +17,9 @@ name -> (dimensions after ``time``, SI units, long name).
 * ``surface_rms_total``: the deployed aperture (center mirror and the eight petals, NaN while a
   petal is not deployed) against the ideal paraboloid carried by the hub frame, the deviation
   along the paraboloid's normal, area weighted; ``surface_rms_total_ptt`` the same after removing
-  the aperture's best-fit piston, tip and tilt.
+  the aperture's best-fit piston, tip and tilt;
+* the optics of the deployed aperture (``zernike``, ``wavefront_rms``, ``strehl``,
+  ``strehl_psf``, ``segment_piston/tip/tilt``): defined in :mod:`petalsim.fdst.optics`.
 """
 from __future__ import annotations
 
@@ -43,6 +45,13 @@ VARIABLES: dict[str, tuple[tuple[str, ...], str, str]] = {
     "surface_rms": (("submirror",), "m", "area-weighted RMS normal deviation of each sub-mirror from its reference shape after removing its best-fit rigid motion"),
     "surface_rms_total": ((), "m", "area-weighted RMS deviation of the deployed aperture from the ideal paraboloid carried by the hub, along its normal (NaN while a petal is not deployed)"),
     "surface_rms_total_ptt": ((), "m", "surface_rms_total after removing the aperture's best-fit piston, tip and tilt"),
+    "zernike": (("noll",), "m", "Noll Zernike coefficients of the surface error normal to the ideal paraboloid over the aperture disk, area-weighted least-squares fit on the segmented domain the shells cover (NaN while a petal is not deployed)"),
+    "wavefront_rms": ((), "m", "RMS wavefront error (twice the axial surface error, normal incidence) after removing piston, tip and tilt"),
+    "strehl": ((), "1", "Strehl ratio at optics.wavelength, extended Marechal approximation"),
+    "strehl_psf": ((), "1", "Strehl ratio at optics.wavelength, peak of the FFT point-spread function of the gridded pupil (NaN unless optics.psf)"),
+    "segment_piston": (("petal",), "m", "piston of each petal's surface relative to the best-fit whole mirror (normal to the paraboloid)"),
+    "segment_tip": (("petal",), "rad", "slope along x of each petal's surface relative to the best-fit whole mirror"),
+    "segment_tilt": (("petal",), "rad", "slope along y of each petal's surface relative to the best-fit whole mirror"),
     "petal_deployed": (("petal",), "1", "1 when the petal is at its deployed angle (within 0.01 deg), else 0"),
     "energy": ((), "J", "total mechanical energy (kinetic + strain + spring)"),
     "momentum_linear": (("xyz",), "kg m s-1", "linear momentum of the whole system"),

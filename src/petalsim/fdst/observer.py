@@ -9,6 +9,7 @@ from ..mbs.rotation import rotation_matrix
 from . import metrics as mt
 from .names import SUBMIRRORS
 from .model import FdstModel
+from .optics import ApertureOptics
 
 
 class FdstObserver:
@@ -41,6 +42,18 @@ class FdstObserver:
         self.mass_h = [el.scalar_mass_matrix for el in els]
         self.offsets = np.cumsum([0] + [mesh.n_nodes for mesh in self.meshes])
         self.initial = None
+        self.optics_spec = model.scenario.optics
+        self._optics = None
+        #: the deployed aperture's points in the ideal mirror's frame at the last deployed frame
+        self.aperture_points = None
+
+    @property
+    def optics(self) -> ApertureOptics:
+        """The aperture optics (built at the first deployed frame: pupil grid, Zernike fit)."""
+        if self._optics is None:
+            self._optics = ApertureOptics(self.rules, self.meshes, self.focal_length,
+                                          self.m.geometry.aperture_radius, self.optics_spec)
+        return self._optics
 
     # ---------------------------------------------------------------- state access
     def _nodes(self, q, i):
@@ -132,13 +145,18 @@ class FdstObserver:
                                        rule.weights.ravel()) for rule, x in zip(self.rules, pts)])
         deployed = np.abs(angles) <= mt.DEPLOYED_TOLERANCE
         total = total_ptt = np.nan
+        optics = ApertureOptics.undeployed(self.optics_spec.n_zernike)
+        self.aperture_points = None
         if deployed.all():
             y = (np.vstack(pts) - t_hub) @ R_hub              # back into the ideal mirror's frame
             w = np.concatenate([rule.weights.ravel() for rule in self.rules])
             d = mt.paraboloid_deviation(y, self.focal_length)
             total, total_ptt = mt.weighted_rms(d, w), mt.weighted_rms(d, w, y[:, :2])
+            if self.optics_spec.enabled:
+                optics = self.optics(y)
+                self.aperture_points = y
         return {"surface_rms": rms, "surface_rms_total": total, "surface_rms_total_ptt": total_ptt,
-                "petal_deployed": deployed.astype(float)}
+                "petal_deployed": deployed.astype(float), **optics}
 
     def satellite_position(self, q):
         if self.sc_slice is None:

@@ -37,20 +37,25 @@ from .observer import FdstObserver
 log = logging.getLogger(__name__)
 
 #: what a run writes into its output folder (``--force`` replaces these, nothing else)
-OUTPUTS = ("results.nc", "results.nc.tmp", "scenario.toml", "traceback.txt", "plots", "vtu")
+OUTPUTS = ("results.nc", "results.nc.tmp", "scenario.toml", "traceback.txt", "plots", "vtu", "modes.nc",
+           "modes.vtu")
 
 
 @dataclass
 class Frame:
     """One output step: ``time`` [s], ``step`` (steps taken), ``values`` (name -> array, SI),
-    ``surface`` = (points, displacement, deformation) each (n, 3) [m] or None, and on the first
-    frame ``mesh_cells`` = (quads (n_q, 4), submirror id (n_q,): 0 = C, 1..8 = A1..A8)."""
+    ``surface`` = (points, displacement, deformation) each (n, 3) [m] or None, on the first
+    frame ``mesh_cells`` = (quads (n_q, 4), submirror id (n_q,): 0 = C, 1..8 = A1..A8), the
+    aperture's ``surface_map`` (n, n) [m] on the pupil grid at a map time (``optics.map_times``)
+    and the ``modes`` (a :class:`~petalsim.fdst.modes.ModalState`) at a modes time."""
 
     time: float
     step: int
     values: dict
     surface: tuple | None = None
     mesh_cells: tuple | None = None
+    surface_map: np.ndarray | None = None      # (n, n) [m] at a map time (optics.map_times)
+    modes: object | None = None                # a ModalState at a modes time (modes.every)
 
 
 @dataclass
@@ -62,12 +67,16 @@ class RunSummary:
     frames: int = 0
     final: dict = field(default_factory=dict)
     stats: dict = field(default_factory=dict)
+    final_map: tuple | None = None      # (time [s], map (n, n) [m]) of the last deployed output
+    zernike_condition: float = float("nan")
+    modal_seconds: float = 0.0
 
 
 def run_scenario(scenario, *, on_output=None, should_stop=None, newton: NewtonOptions | None = None,
                  model=None) -> RunSummary:
     """Build (unless ``model``, from :func:`build_checked`, is given) and integrate ``scenario``;
-    stream :class:`Frame` objects to ``on_output``."""
+    stream :class:`Frame` objects to ``on_output``. With ``optics.map_times`` empty the surface
+    map of the last deployed output is in ``summary.final_map`` (time, map)."""
     t_wall = _time.perf_counter()
     model = build_checked(scenario) if model is None else model
     problem = model.system.compile()
@@ -76,6 +85,9 @@ def run_scenario(scenario, *, on_output=None, should_stop=None, newton: NewtonOp
     integ = Integrator(problem, GeneralizedAlpha(sim.rho_inf), newton or NewtonOptions())
     n_frames = [0]
     last = {}
+    map_times = sorted(scenario.optics.map_times)
+    last_deployed = [None]
+    modal = _ModesSchedule(model, problem, scenario.modes)
 
     def hook(st, info):
         outputs = problem.output(st.t, st.q, st.v, st.acc, st.lam)
@@ -83,6 +95,13 @@ def run_scenario(scenario, *, on_output=None, should_stop=None, newton: NewtonOp
         vals, surface = obs(st.t, st.q, st.v, st.acc, outputs, info.newton_iterations, with_surface)
         frame = Frame(float(st.t), info.step, vals, surface,
                       obs.mesh_cells() if n_frames[0] == 0 else None)
+        if obs.aperture_points is not None:
+            last_deployed[0] = (float(st.t), obs.aperture_points)
+            if map_times and st.t >= map_times[0] - 0.5 * sim.dt * out.every:
+                while map_times and st.t >= map_times[0] - 0.5 * sim.dt * out.every:
+                    map_times.pop(0)
+                frame.surface_map = obs.optics.surface_map(obs.aperture_points)
+        frame.modes = modal(st, vals["opening_angle"])
         n_frames[0] += 1
         last.clear()
         last.update(vals, time=float(st.t))
@@ -97,8 +116,45 @@ def run_scenario(scenario, *, on_output=None, should_stop=None, newton: NewtonOp
         status, message = "completed", f"reached t_end = {sim.t_end:g} s"
     else:
         status, message = "failed", rec.message
-    return RunSummary(status, message, int(rec.stats.get("n_steps", 0)),
-                      _time.perf_counter() - t_wall, n_frames[0], dict(last), dict(rec.stats))
+    summary = RunSummary(status, message, int(rec.stats.get("n_steps", 0)),
+                         _time.perf_counter() - t_wall, n_frames[0], dict(last), dict(rec.stats))
+    if not scenario.optics.map_times and last_deployed[0] is not None:
+        t_map, y = last_deployed[0]
+        summary.final_map = (t_map, obs.optics.surface_map(y))
+    summary.zernike_condition = obs._optics.zfit.condition if obs._optics is not None else float("nan")
+    summary.modal_seconds = modal.seconds
+    return summary
+
+
+class _ModesSchedule:
+    """The modal analyses of a run: at t = 0 and every ``modes.every`` of simulated time after
+    (none with 0); a failed analysis is logged and gives NaN frequencies, the run goes on."""
+
+    def __init__(self, model, problem, spec):
+        self.every, self.count = float(spec.every), int(spec.count)
+        self.next = 0.0 if self.every > 0 else np.inf
+        self.seconds = 0.0          # wall time spent in the analyses
+        self.analysis = None
+        if self.every > 0:
+            from .modes import ModalAnalysis
+            self.analysis = ModalAnalysis(model, problem)
+
+    def __call__(self, st, opening):
+        if st.t < self.next - 1e-9 * max(self.every, 1.0):
+            return None
+        while self.next <= st.t + 1e-9 * max(self.every, 1.0):
+            self.next += self.every
+        t0 = _time.perf_counter()
+        try:
+            return self.analysis(st.t, st.q, st.v, st.acc, st.lam, self.count, opening)
+        except Exception as exc:              # a modal failure must not stop the run
+            log.warning("modes at t = %.4g s failed (%s: %s); recorded as NaN", st.t,
+                        type(exc).__name__, exc)
+            from .modes import ModalState
+            return ModalState(float(st.t), np.asarray(opening, float), np.full(self.count, np.nan),
+                              np.full((self.count, 10), np.nan), None, None)
+        finally:
+            self.seconds += _time.perf_counter() - t0
 
 
 # ---------------------------------------------------------------------------------------- run
@@ -194,6 +250,7 @@ def run(scenario, out=None, *, t_end=None, progress=False, vtu=True, plots=True,
     from .. import __version__
     from ..io.netcdf import ResultsWriter
     from ..io.vtk import MirrorAnimation
+    from ..optics import zernike_name
     from .metrics import VARIABLES
     sc = resolve_scenario(scenario, t_end)
     if not sc.deploying:
@@ -207,8 +264,13 @@ def run(scenario, out=None, *, t_end=None, progress=False, vtu=True, plots=True,
              "scenario_description": sc.description, "scenario": sc.to_toml(),
              "petalsim_version": __version__,
              "units_convention": "SI (m, kg, s, rad, N, J); each variable's units attribute"}
+    n_z = sc.optics.n_zernike
     writer = ResultsWriter(None if folder is None else folder / "results.nc", VARIABLES, attrs=attrs,
-                           coords={"petal": PETALS, "submirror": SUBMIRRORS})
+                           coords={"petal": PETALS, "submirror": SUBMIRRORS,
+                                   "noll": tuple(range(1, n_z + 1))})
+    writer.set_static("zernike_name", ("noll",), np.array([zernike_name(j) for j in range(1, n_z + 1)], dtype=object),
+                      "1", "name of the Noll term")
+    extras = _Extras(writer, sc.geometry.aperture_radius)
     anim = None
     if folder is not None and vtu and sc.output.vtu_every > 0:
         (folder / "vtu").mkdir()
@@ -221,6 +283,7 @@ def run(scenario, out=None, *, t_end=None, progress=False, vtu=True, plots=True,
 
     def on_output(frame):
         writer.append(frame.time, frame.values)
+        extras.add(frame)
         if anim is not None and frame.mesh_cells is not None and anim.quads is None:
             anim.set_mesh(*frame.mesh_cells, names=SUBMIRRORS)
         if anim is not None and frame.surface is not None:
@@ -238,6 +301,7 @@ def run(scenario, out=None, *, t_end=None, progress=False, vtu=True, plots=True,
                                model=model)
         status, message, n_steps = summary.status, summary.message, summary.n_steps
         stats = getattr(summary, "stats", {})
+        extras.finish(summary)
     except KeyboardInterrupt:
         status, message = "interrupted", "interrupted by Ctrl-C"
     except Exception as exc:              # a bug: keep the results, record why, then raise
@@ -250,6 +314,11 @@ def run(scenario, out=None, *, t_end=None, progress=False, vtu=True, plots=True,
     writer.set_attrs(**{f"summary_{k}": v for k, v in summarize(writer.dataset()).items()})
     writer.close(status, message)
     if anim is not None:
+        if extras.deployed_modes is not None and anim.quads is not None:
+            from ..io.vtk import write_modes
+            st = extras.deployed_modes
+            write_modes(folder / "vtu" / "modes.vtu", st.points, anim.quads, anim.submirror,
+                        st.node_shapes, st.frequency)
         anim.close()
     if bar is not None:
         bar.close()
@@ -261,6 +330,60 @@ def run(scenario, out=None, *, t_end=None, progress=False, vtu=True, plots=True,
     if error is not None:
         raise error
     return ds
+
+
+class _Extras:
+    """The results that are not time series: the surface maps at their times and the modal
+    analyses, set on the writer as they come (so a killed run keeps them up to its last flush)."""
+
+    def __init__(self, writer, radius: float):
+        self.writer, self.radius = writer, float(radius)
+        self.maps, self.modes = [], []
+        self.deployed_modes = None
+
+    def add(self, frame):
+        smap, modes = getattr(frame, "surface_map", None), getattr(frame, "modes", None)
+        if smap is not None:
+            self.maps.append((frame.time, smap))
+            self._write_maps()
+        if modes is not None:
+            self.modes.append(modes)
+            if (modes.node_shapes is not None and "petal_deployed" in frame.values
+                    and np.all(np.asarray(frame.values["petal_deployed"]) > 0.5)):
+                self.deployed_modes = modes
+            self._write_modes()
+
+    def finish(self, summary):
+        final = getattr(summary, "final_map", None)
+        if final is not None:
+            self.maps.append(final)
+        if self.maps:
+            self._write_maps()
+        self.writer.set_attrs(zernike_condition=getattr(summary, "zernike_condition", float("nan")),
+                              modal_wall_time=getattr(summary, "modal_seconds", 0.0))
+
+    def _write_maps(self):
+        n = self.maps[0][1].shape[0]
+        x = self.radius * ((np.arange(n) + 0.5) * 2.0 / n - 1.0)    # PupilGrid's pixel centres
+        self.writer.set_static(
+            "surface_error_map", ("map_time", "pupil_y", "pupil_x"), np.stack([m for _, m in self.maps]),
+            "m", "surface error normal to the ideal paraboloid on the pupil grid (NaN outside the aperture)",
+            coords={"map_time": ([t for t, _ in self.maps], "s", "time of the map"),
+                    "pupil_x": (x, "m", "pixel centre x in the ideal mirror's frame"),
+                    "pupil_y": (x, "m", "pixel centre y in the ideal mirror's frame")})
+
+    def _write_modes(self):
+        from .modes import PARTS, VARIABLES as MODAL
+        k = len(self.modes[0].frequency)
+        data = {"frequency": np.stack([m.frequency for m in self.modes]),
+                "modal_participation": np.stack([m.participation for m in self.modes]),
+                "modes_opening_angle": np.stack([m.opening for m in self.modes])}
+        coords = {"time_modes": ([m.time for m in self.modes], "s", "time of the modal analysis"),
+                  "mode": (np.arange(1, k + 1), "1", "mode number, ascending frequency"),
+                  "part": (np.array(PARTS, dtype=object), "1", "sub-mirror, or the rigid parts together")}
+        for name, (dims, unit, long_name) in MODAL.items():
+            self.writer.set_static(name, dims, data[name], unit, long_name,
+                                   coords={d: coords[d] for d in dims if d in coords})
 
 
 def summarize(ds) -> dict:

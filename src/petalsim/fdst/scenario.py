@@ -26,7 +26,7 @@ from ..schema import (NON_NEGATIVE, POSITIVE, Choice, Document, Range, format_sc
 from .names import PETALS
 
 __all__ = ["Scenario", "Geometry", "Mass", "Ply", "LaminateSpec", "MeshSpec", "Petal", "Petals",
-           "ElasticHinge", "Servo", "Simulation", "Output", "PETALS", "load_scenario",
+           "ElasticHinge", "Servo", "Simulation", "Output", "Optics", "Modes", "PETALS", "load_scenario",
            "format_schema", "servo_motion"]
 
 MATERIALS = {"T300/5208": materials.T300_5208}
@@ -291,6 +291,27 @@ class Output:
 
 
 @dataclass(frozen=True)
+class Optics:
+    """Optics of the deployed aperture, per output frame (definitions in docs/model.md)."""
+    enabled: bool = param(True, doc="compute the optics (Zernike terms, wavefront error, Strehl ratio, petal co-phasing errors, surface maps) at every deployed output")
+    wavelength: float = param(_q(633, "nm"), unit="nm", check=POSITIVE,
+                              doc="wavelength of the Strehl ratio")
+    n_zernike: int = param(36, check=Range(3.0, 105.0), doc="Noll Zernike terms fitted to the surface error (1 = piston)")
+    psf: bool = param(False, doc="also compute the Strehl ratio from an FFT point-spread function of the pupil at every output")
+    pupil_samples: int = param(128, check=Range(32.0, 512.0), doc="pixels across the aperture diameter of the pupil grid (surface maps and the PSF)")
+    map_times: tuple[float, ...] = param((), unit="s", check=NON_NEGATIVE, empty_ok=True,
+                                         doc="times of the surface error maps written to results.nc and plotted (the nearest deployed output; empty: the last output)")
+
+
+@dataclass(frozen=True)
+class Modes:
+    """Natural frequencies and mode shapes of the constrained system along the run."""
+    every: float = param(0.0, unit="s", check=NON_NEGATIVE,
+                         doc="linearize and compute the modes every this much simulated time (0: never during a run)")
+    count: int = param(12, check=Range(1.0, 200.0), doc="number of lowest modes computed")
+
+
+@dataclass(frozen=True)
 class Scenario(Document):
     """One F-DST run: telescope, laminate, mesh, support, petals and drives, time integration."""
     name: str = param("scenario", doc="label of the run (written into results.nc)")
@@ -306,6 +327,8 @@ class Scenario(Document):
     servo: Servo = param(doc="servo law parameters", factory=Servo)
     simulation: Simulation = param(doc="time integration", factory=Simulation)
     output: Output = param(doc="output cadence", factory=Output)
+    optics: Optics = param(doc="optics of the deployed aperture", factory=Optics)
+    modes: Modes = param(doc="modal analysis along the run", factory=Modes)
 
     def _check(self, path):
         for f in self.geometry.hinge_fractions:

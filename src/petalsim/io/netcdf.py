@@ -89,6 +89,8 @@ class ResultsWriter:
         self._sizes = {d: len(c) for d, c in self.coords.items()}
         self._time = np.empty(64)
         self._data: dict[str, np.ndarray] = {}
+        self._static: dict[str, tuple] = {}
+        self._static_coords: dict[str, tuple] = {}
         self.n_frames = 0
         self._flushed_frames = -1
         self._last_flush = -math.inf
@@ -151,6 +153,19 @@ class ResultsWriter:
         if due or (self.flush_frames and self.n_frames - self._flushed_frames >= self.flush_frames):
             self.flush()
 
+    def set_static(self, name: str, dims, data, units: str, long_name: str,
+                   coords: dict | None = None) -> None:
+        """A variable over its own dimensions, not ``time`` (surface maps at chosen times, the
+        modal analysis over ``time_modes``), replaced when set again and written with the next
+        flush; ``coords``: dimension -> (values, units, long_name) for the dimensions it brings."""
+        data = np.asarray(data)
+        if data.ndim != len(tuple(dims)):
+            raise ValueError(f"ResultsWriter.set_static: {name} has {data.ndim} dimensions, "
+                             f"expected {tuple(dims)}")
+        self._static[name] = (tuple(dims), data, {"units": str(units), "long_name": str(long_name)})
+        for d, (values, u, ln) in (coords or {}).items():
+            self._static_coords[d] = (np.asarray(values), {"units": str(u), "long_name": str(ln)})
+
     def set_attrs(self, **attrs) -> None:
         """Add or replace global attributes (written with the next flush)."""
         self.attrs.update({k: _attr(v) for k, v in attrs.items()})
@@ -177,6 +192,14 @@ class ResultsWriter:
         for d in used:
             if d in self.coords and d in self._sizes:
                 coords[d] = (d, np.array(self.coords[d]))
+        for name, (dims, arr, attrs_) in self._static.items():
+            data_vars[name] = (dims, arr, attrs_)
+            for d in dims:
+                if d in self._static_coords:
+                    values, c_attrs = self._static_coords[d]
+                    coords[d] = (d, values, c_attrs)
+                elif d in self.coords and d not in coords:
+                    coords[d] = (d, np.array(self.coords[d]))
         attrs = dict(self.attrs)
         attrs.update(status=self.status, stop_reason=self.stop_reason, n_frames=n,
                      last_time=self.last_time)

@@ -22,7 +22,7 @@ from xml.sax.saxutils import quoteattr
 
 import numpy as np
 
-__all__ = ["MirrorAnimation"]
+__all__ = ["MirrorAnimation", "write_modes"]
 
 
 
@@ -116,3 +116,22 @@ class MirrorAnimation:
     def close(self) -> Path:
         self._write_pvd()
         return self.pvd_path
+
+
+def write_modes(path, points, quads, submirror, shapes, frequencies) -> Path:
+    """One VTU of the mirror at ``points (n_nodes, 3)`` [m] with a point-data vector per mode,
+    ``mode_01_7.266Hz`` ... (``shapes (k, n_nodes, 3)``, each scaled to a largest nodal
+    displacement of 1; the sign is arbitrary) and cell data ``submirror``. ParaView: Warp By
+    Vector with a mode and a scale factor in metres."""
+    import meshio
+    path = Path(path)
+    data = {}
+    for i, (phi, f) in enumerate(zip(np.asarray(shapes, float), np.asarray(frequencies, float))):
+        top = np.abs(np.linalg.norm(phi, axis=1)).max()
+        data[f"mode_{i + 1:02d}_{f:.4g}Hz"] = phi / (top if top > 0 else 1.0)
+    mesh = meshio.Mesh(np.asarray(points, float), [("quad", np.asarray(quads, np.int64))],
+                       point_data=data, cell_data={"submirror": [np.asarray(submirror, np.int32)]})
+    tmp = path.with_name(path.name + ".tmp")
+    meshio.write(tmp, mesh, file_format="vtu")
+    os.replace(tmp, path)
+    return path
