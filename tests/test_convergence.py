@@ -38,3 +38,13 @@ def test_center_mirror_on_its_hub_converges():
     assert w.change_to_twice_finer < 0.02
     assert abs(w.values[2] - w.values[1]) < abs(w.values[1] - w.values[0])   # converging
     assert w.default_error < 0.03
+
+
+@pytest.mark.slow
+def test_deployed_telescope_frequencies_converge():
+    """The deployed telescope on its fixed hub (every hinge locked): its lowest four
+    frequencies change by less than 3% from the default mesh to twice finer, and decrease (a
+    conforming displacement model converges from above)."""
+    for r in cv.deployed_modes(levels=(1, 2), supports=("center-fixed",)):
+        assert r.change_to_twice_finer < 0.03, r.quantity
+        assert r.values[1] < r.values[0], r.quantity

@@ -170,6 +170,7 @@ SPEC = {
     "optics.pupil_samples": F("int", None, 128, lo=32, hi=512),
     "optics.map_times": F("angles", "s", (), **NONNEG),
     "modes.every": F("float", "s", 0.0, **NONNEG),
+    "modes.at_angles": F("angles", "deg", (), lo=0.0, hi=180.0),
     "modes.count": F("int", None, 12, lo=1, hi=200),
 }
 TABLES = {  # table path -> its keys

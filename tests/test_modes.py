@@ -130,3 +130,16 @@ def test_cli_modes(tmp_path, capsys):
     assert cli.main(["modes", "--preset", "servo", "--at-angle", "100"]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "--at-angle" in err and "0..85 deg" in err
+
+
+def test_modes_at_chosen_opening_angles():
+    """modes.at_angles: one analysis at the first output at or past each angle."""
+    sc = ps.get_preset("servo").updated({
+        "simulation": {"t_end": 0.6, "dt": 2e-3}, "servo": {"duration": 0.5},
+        "output": {"every": 5, "vtu_every": 0, "plots": False},
+        "mesh": {"center_n": 4, "center_n_radial": 3, "petal_n_radial": 3, "petal_n_circ": 4},
+        "modes": {"at_angles": [30.0, 60.0], "count": 4}})
+    ds = ps.run(sc)
+    opened = np.degrees(ds["modes_opening_angle"].values[:, 0])
+    assert ds.sizes["time_modes"] == 2 and 30.0 <= opened[0] < 40.0 and 60.0 <= opened[1] < 70.0
+    assert np.all(ds["frequency"].values > 1.0)

@@ -46,7 +46,7 @@ def _cmd_verify(args) -> int:
         print(f"{n:>7d} {ndof:>7d} {uf:>12.6f} {ur:>15.6f} {err:>12.2e}")
     from .verify import convergence
     print("\nTelescope mesh convergence (default mesh, twice and four times finer; Richardson):")
-    rows = convergence.clamped_petal() + convergence.center_on_hub()
+    rows = convergence.clamped_petal() + convergence.center_on_hub() + convergence.deployed_modes()
     runs = []
     if args.telescope:
         print("  (the telescope presets: hours on 2 cores)", flush=True)

@@ -128,22 +128,38 @@ def run_scenario(scenario, *, on_output=None, should_stop=None, newton: NewtonOp
 
 class _ModesSchedule:
     """The modal analyses of a run: at t = 0 and every ``modes.every`` of simulated time after
-    (none with 0); a failed analysis is logged and gives NaN frequencies, the run goes on."""
+    (none with 0), and at the first output where the deploying petals' largest opening angle
+    reaches each of ``modes.at_angles``; a failed analysis is logged and gives NaN frequencies,
+    the run goes on."""
 
     def __init__(self, model, problem, spec):
         self.every, self.count = float(spec.every), int(spec.count)
         self.next = 0.0 if self.every > 0 else np.inf
+        self.angles = sorted(spec.at_angles)
+        sc = model.scenario
+        self.moving = np.array([sc.petals[n].drive != "hold" for n in PETALS])
         self.seconds = 0.0          # wall time spent in the analyses
         self.analysis = None
-        if self.every > 0:
+        if self.every > 0 or self.angles:
             from .modes import ModalAnalysis
             self.analysis = ModalAnalysis(model, problem)
 
+    def _due(self, t, opening) -> bool:
+        due = False
+        if t >= self.next - 1e-9 * max(self.every, 1.0):
+            due = True
+            while self.next <= t + 1e-9 * max(self.every, 1.0):
+                self.next += self.every
+        if self.angles and self.moving.any():
+            reached = float(np.max(np.asarray(opening, float)[self.moving]))
+            while self.angles and reached >= self.angles[0] - 1e-12:
+                self.angles.pop(0)
+                due = True
+        return due
+
     def __call__(self, st, opening):
-        if st.t < self.next - 1e-9 * max(self.every, 1.0):
+        if self.analysis is None or not self._due(st.t, opening):
             return None
-        while self.next <= st.t + 1e-9 * max(self.every, 1.0):
-            self.next += self.every
         t0 = _time.perf_counter()
         try:
             return self.analysis(st.t, st.q, st.v, st.acc, st.lam, self.count, opening)
@@ -263,6 +279,7 @@ def run(scenario, out=None, *, t_end=None, progress=False, vtu=True, plots=True,
     attrs = {"title": f"petalsim F-DST deployment: {sc.name}", "scenario_name": sc.name,
              "scenario_description": sc.description, "scenario": sc.to_toml(),
              "petalsim_version": __version__,
+             "rigid_body_modes": 6 if sc.support == "free-floating" else 0,
              "units_convention": "SI (m, kg, s, rad, N, J); each variable's units attribute"}
     n_z = sc.optics.n_zernike
     writer = ResultsWriter(None if folder is None else folder / "results.nc", VARIABLES, attrs=attrs,
@@ -388,8 +405,10 @@ class _Extras:
 
 def summarize(ds) -> dict:
     """The key figures of a run (SI): peak pointing deviation [rad], peak |Q0| and |JQ0|
-    deformation [m] (with the petal), peak sub-mirror surface RMS [m] (with the sub-mirror), and
-    the time each petal reached its deployed angle [s] (NaN if it did not)."""
+    deformation [m] (with the petal), peak sub-mirror surface RMS [m] (with the sub-mirror), the
+    time each petal reached its deployed angle [s] (NaN if it did not); once the aperture is
+    deployed, the peak and final wavefront RMS [m] and the final Strehl ratio; with modes, the
+    lowest elastic frequency [Hz] of the last analysis."""
     out = {}
     if ds.sizes.get("time", 0) == 0:
         return out
@@ -407,6 +426,19 @@ def summarize(ds) -> dict:
     out["q0_deformation"], out["q0_petal"] = peak("q0_deformation")
     out["jq0_deformation"], out["jq0_petal"] = peak("jq0_deformation")
     out["surface_rms"], out["surface_rms_submirror"] = peak("surface_rms")
+    if "wavefront_rms" in ds.data_vars and np.isfinite(ds["wavefront_rms"].values).any():
+        w = np.asarray(ds["wavefront_rms"].values, float)
+        ok = np.isfinite(w)
+        out["wavefront_rms_peak"] = float(w[ok].max())
+        out["wavefront_rms_final"] = float(w[ok][-1])
+        out["strehl_final"] = float(np.asarray(ds["strehl"].values, float)[ok][-1])
+    if "frequency" in ds.data_vars and ds.sizes.get("time_modes", 0):
+        f = np.asarray(ds["frequency"].values, float)[-1]
+        f = f[np.isfinite(f)]
+        n_rigid = int(ds.attrs.get("rigid_body_modes", 0))     # free-floating: the six lowest
+        elastic = np.sort(f[np.argsort(np.abs(f))[n_rigid:]])
+        out["modes_time"] = float(ds["time_modes"].values[-1])
+        out["frequency_lowest"] = float(elastic.min()) if elastic.size else np.nan
     if "petal_deployed" in ds.data_vars and "opening_angle" in ds.data_vars:
         dep = np.asarray(ds["petal_deployed"].values) > 0.5
         t = np.asarray(ds["time"].values)
@@ -431,6 +463,17 @@ def format_summary(ds) -> list[str]:
     lines.append(f"peak Q0 deformation {length(a['summary_q0_deformation'])} ({a['summary_q0_petal']}), "
                  f"peak JQ0 deformation {length(a['summary_jq0_deformation'])} ({a['summary_jq0_petal']})")
     lines.append(f"peak surface RMS {length(a['summary_surface_rms'])} ({a['summary_surface_rms_submirror']})")
+    if "summary_wavefront_rms_peak" in a:
+        def wave(x):
+            return f"{x * 1e9:.4g} nm" if abs(x) < 1e-6 else length(x)
+
+        lines.append(f"deployed aperture: wavefront RMS (piston/tip/tilt removed) peak "
+                     f"{wave(a['summary_wavefront_rms_peak'])}, final "
+                     f"{wave(a['summary_wavefront_rms_final'])}; Strehl at the end "
+                     f"{a['summary_strehl_final']:.3g}")
+    if "summary_frequency_lowest" in a:
+        lines.append(f"lowest elastic frequency {a['summary_frequency_lowest']:.4g} Hz "
+                     f"(modes at t = {a['summary_modes_time']:.3g} s)")
     times = np.atleast_1d(a.get("summary_deploy_times", np.zeros(0)))
     dep = [f"{p} {t:.3g} s" for p, t in zip(PETALS, times) if np.isfinite(t)]
     lines.append("deployed: " + (", ".join(dep) if dep else "none"))

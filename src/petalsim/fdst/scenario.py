@@ -308,6 +308,8 @@ class Modes:
     """Natural frequencies and mode shapes of the constrained system along the run."""
     every: float = param(0.0, unit="s", check=NON_NEGATIVE,
                          doc="linearize and compute the modes every this much simulated time (0: never during a run)")
+    at_angles: tuple[float, ...] = param((), unit="deg", check=Range(0.0, 180.0), empty_ok=True,
+                                         doc="also compute the modes when the deploying petals' largest opening angle first reaches each of these angles")
     count: int = param(12, check=Range(1.0, 200.0), doc="number of lowest modes computed")
 
 

@@ -150,6 +150,28 @@ def center_on_hub(sc: Scenario | None = None, levels=LEVELS) -> list[Convergence
     return _rows("center on hub", names, vals, levels)
 
 
+def deployed_modes(sc: Scenario | None = None, levels=(1, 2), supports=("center-fixed", "free-floating"),
+                   n_elastic: int = 4) -> list[ConvergenceRow]:
+    """The deployed telescope (every petal deployed, hinges locked, the stress-free mirror at rest):
+    its lowest ``n_elastic`` elastic frequencies [Hz] for each support (free-floating: after the
+    six rigid-body modes). Four times finer (9216 elements) takes minutes and is not the default."""
+    from ..fdst.model import build_model
+    from ..fdst.modes import modes_at_opening
+    base = sc or Scenario()
+    rows = []
+    for support in supports:
+        s0 = base.updated({"support": support})
+        skip = 6 if support == "free-floating" else 0
+        vals = []
+        for L in levels:
+            s = s0.updated({"mesh": refined_mesh_spec(s0, L)})
+            f = modes_at_opening(build_model(s), None, skip + n_elastic).frequency
+            vals.append(list(f[skip:]))
+        names = [(f"f{skip + i + 1}", "Hz") for i in range(n_elastic)]
+        rows += _rows(f"deployed telescope, {support}", names, vals, levels)
+    return rows
+
+
 #: telescope cases: (preset, simulated window [s], refinement levels). The elastic hinge's peaks
 #: fall at 0.05-0.07 s (after its release), identical over its first second; the servo's at
 #: 4.3 s (the deceleration of the cycloidal law), and after 6 s everything stays below 3% of
