@@ -46,6 +46,17 @@ class ShellModel:
         self._load = np.zeros(self.n_dof)
 
     # ------------------------------------------------------------------ boundary conditions
+    @classmethod
+    def from_element(cls, element) -> "ShellModel":
+        """A model on an existing element set (its mesh, laminate and options)."""
+        self = cls.__new__(cls)
+        self.mesh = element.mesh
+        self.element = element
+        self.n_dof = element.n_dof
+        self._fixed = {}
+        self._load = np.zeros(self.n_dof)
+        return self
+
     def _nodes(self, nodes, name: str) -> np.ndarray:
         idx = np.atleast_1d(np.asarray(nodes, dtype=np.int64))
         if idx.size == 0:

@@ -46,6 +46,9 @@ class Assembly:
         rigid = [b for b in system._bodies if b.kind == "rigid"]
         self.group = RigidGroup(rigid) if rigid else None
         self.shells = [ShellBlock(b, self.g) for b in system._bodies if b.kind == "shell"]
+        self.modal = [b for b in system._bodies if b.kind == "modal"]
+        for b in self.modal:
+            b.gdofs = np.concatenate([b.frame.dofs(), b.offset + np.arange(b.n)]).astype(np.int64)
         self.forces = list(system._forces)
         cons = ([Normalization(self.group)] if self.group is not None else []) + list(system._constraints)
         for f in self.forces:
@@ -126,6 +129,9 @@ class Assembly:
             g = f.gdofs
             if getattr(f, "has_jacobian", True):
                 blocks.append((np.repeat(g, len(g)), np.tile(g, len(g))))
+        for b in self.modal:
+            g = b.gdofs
+            blocks.append((np.repeat(g, len(g)), np.tile(g, len(g))))
         for c in self.constraints:
             blocks.append((c.gdofs[c.hess_rows], c.gdofs[c.hess_cols]))
             blocks.append((n + c.grows, c.gcols))
@@ -165,6 +171,9 @@ class Assembly:
             for sh in self.shells:
                 sl = sh.sl
                 r[sl] += sh.M @ a[sl] + sh.force(q[sl], v[sl]) - sh.fg
+        for b in self.modal:
+            g = b.gdofs
+            r[g] += b.residual(q[g], v[g], a[g]) - b.gravity_force(q[g], self.g)
         for f in self.forces:
             g = f.gdofs
             Q, _, _ = f.evaluate(q[g], v[g], t, False)
@@ -315,6 +324,20 @@ class Assembly:
             if Ct is not None:
                 B += c_c * Ct
             vals.append(B.ravel())
+        for b in self.modal:
+            g = b.gdofs
+            B = c_m * b.mass_matrix(q[g])
+            if not first_only:
+                Kt, Ct = b.tangents(q[g], v[g], a[g])
+                if np.any(self.g):
+                    e = np.eye(len(g))
+                    h = 1e-7
+                    Kg = np.column_stack([(b.gravity_force(q[g] + h * e[j], self.g)
+                                           - b.gravity_force(q[g] - h * e[j], self.g)) / (2 * h)
+                                          for j in range(len(g))])
+                    Kt = Kt - Kg
+                B = B + c_k * Kt + c_c * Ct
+            vals.append(B.ravel())
         diag = np.zeros(self.m)
         for c in self.constraints:
             nh, nj = c.hess_rows.size, c.jac_rows.size
@@ -411,6 +434,10 @@ class Assembly:
             qs, vs = q[sh.sl], v[sh.sl]
             T += 0.5 * float(vs @ (sh.M @ vs))
             V += float(sh.body.element.strain_energy(qs)) - float(qs @ sh.fg)
+        for b in self.modal:
+            x, xd = q[b.gdofs], v[b.gdofs]
+            T += b.kinetic_energy(x, xd)
+            V += b.strain_energy(x) - float(self.g @ b.mass_moment(x)[1])
         for f in self.forces:
             V += f.potential(q[f.gdofs], t)
         return T, V
@@ -422,6 +449,9 @@ class Assembly:
         for sh in self.shells:
             P = P + sh.body.linear_momentum(v[sh.sl])
             L = L + sh.body.angular_momentum(q[sh.sl], v[sh.sl])
+        for b in self.modal:
+            Pb, Lb = b.momenta(q[b.gdofs], v[b.gdofs])
+            P, L = P + Pb, L + Lb
         return P, L
 
     def center_of_mass(self, q):
@@ -433,6 +463,10 @@ class Assembly:
             m_s, mx_s = sh.body.mass_moment(q[sh.sl])
             mt += m_s
             mx += mx_s
+        for b in self.modal:
+            m_b, mx_b = b.mass_moment(q[b.gdofs])
+            mt += m_b
+            mx += mx_b
         return mx / mt if mt > 0 else mx
 
     def output(self, t, q, v, a, lam):

@@ -97,7 +97,7 @@ class System:
         b = self._body(body)
         if b.kind == "ground":
             raise InputError("body: the ground has no mass")
-        return float(b.mass) if b.kind == "rigid" else float(b.element.mass)
+        return float(b.mass) if b.kind in ("rigid", "modal") else float(b.element.mass)
 
     def coordinate_slice(self, body) -> slice:
         """Where the coordinates of ``body`` (a handle) sit in the system's coordinate vector:
@@ -182,6 +182,40 @@ class System:
         """
         body = RigidBody(self._name(name, "body", self._bodies), mass, inertia, position, orientation,
                          velocity, angular_velocity)
+        return self._add_body(body)
+
+    def add_modal_shell(self, frame, element_set, interface, n_modes, frame_reference=None,
+                        damping=0.0, name=None) -> BodyHandle:
+        """Add a shell as a floating-frame body (hybrid coordinate method,
+        :mod:`petalsim.mbs.ffrf`) on the rigid body ``frame``: ``n_modes`` fixed-interface modes
+        of ``element_set`` clamped at the ``interface`` nodes (indices or a node-set name),
+        carried by the frame's motion. ``frame_reference``: the frame's pose ``(position (3,),
+        rotation (3, 3))`` in the element set's reference configuration (default: the frame's
+        initial pose); the shell starts undeformed, moved rigidly with the frame.
+        ``damping``: Kelvin-Voigt beta [s], modally ``beta omega_k^2``. Returns the handle of the
+        modal coordinates ``eta (n_modes,)`` [sqrt(kg) m] (the frame keeps its own handle: joints,
+        drives and forces act on it)."""
+        from .ffrf import ModalBody, frame_pose
+        fb = self._body(frame, "frame")
+        if fb.kind != "rigid":
+            raise InputError("frame: expected a rigid body (the reference frame)")
+        if not isinstance(n_modes, (int, np.integer)) or isinstance(n_modes, bool) or n_modes < 0:
+            raise InputError(f"n_modes: must be a whole number >= 0, got {n_modes!r}")
+        nodes = interface
+        if isinstance(nodes, str):
+            sets = getattr(element_set.mesh, "node_sets", {})
+            if nodes not in sets:
+                raise InputError(f"interface: no node set {nodes!r} in the mesh (have {sorted(sets)})")
+            nodes = sets[nodes]
+        nodes = np.unique(np.asarray(nodes, dtype=np.int64).ravel())
+        if nodes.size == 0 or nodes.min() < 0 or nodes.max() >= element_set.mesh.n_nodes:
+            raise InputError(f"interface: node indices must lie in 0..{element_set.mesh.n_nodes - 1}")
+        ref = (fb.q0() if frame_reference is None else
+               frame_pose(_vec3("frame_reference[0]", frame_reference[0]), frame_reference[1]))
+        d = float(damping)
+        if not np.isfinite(d) or d < 0:
+            raise InputError(f"damping: must be >= 0 [s], got {damping!r}")
+        body = ModalBody(self._name(name, "modal", self._bodies), fb, element_set, nodes, int(n_modes), ref, d)
         return self._add_body(body)
 
     def add_shell(self, element_set, q0=None, qdot0=None, velocity=None, angular_velocity=None,
@@ -394,6 +428,8 @@ class System:
             sl = slice(b.offset, b.offset + b.n)
             if b.kind == "rigid":
                 q[sl], v[sl] = b.q0(), b.qd0()
+            elif b.kind == "modal":
+                q[sl], v[sl] = 0.0, 0.0
             else:
                 q[sl], v[sl] = b.q_init, b.qd_init
         return q, v

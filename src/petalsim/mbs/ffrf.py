@@ -1,0 +1,225 @@
+"""Floating-frame-of-reference bodies (the hybrid coordinate method): a shell's small elastic
+deformation in a few modes, carried by a rigid reference frame.
+
+The frame is an existing rigid body of the system (its own mass and inertia stay: a hinge
+bracket, a hub); the shell is clamped to it at ``interface`` nodes, so its modes are the
+fixed-interface normal modes of the shell on the frame, which with the frame's six rigid-body
+motions are the Craig-Bampton basis of a rigid interface (Craig & Bampton 1968). A material
+point of the shell at reference position ``u0`` in the frame is at
+
+    r = R + A(p) (u0 + Phi(u0) eta),      u(eta) = S(xi) C(eta),  C = C0 + sum_k eta_k Phi_k
+
+with ``R, p`` the frame's coordinates (origin, Euler parameters), ``eta (n_m,)`` the modal
+coordinates [sqrt(kg) m: mass-normalized modes] and ``S(xi)`` the ANCF shape functions: every
+field is a linear combination of the element set's nodal coefficient vectors, so every inertia
+shape integral of Shabana's formulation (*Dynamics of Multibody Systems*, ch. 5) is exact from
+the shell's consistent scalar mass matrix ``M_s`` and the coefficient arrays (for two fields
+``a = S c_a``, ``b = S c_b``: ``int rho a b^T dV = c_a^T M_s c_b``):
+
+    m = t^T M_s t,  S(eta) = C^T M_s t,  S_Phi = [Phi_k^T M_s t],  U(eta) = C^T M_s C,
+    J(eta) = tr(U) I - U,  P_k(eta) = Phi_k^T M_s C,  M_we[:, k] = int rho u x Phi_k,
+    M_ee[k, l] = tr(Phi_k^T M_s Phi_l),  K_lk = int rho Phi_l x Phi_k
+
+(``t``: the coefficients of a unit translation). D'Alembert's principle with
+``r'' = R'' + A [w' x u + w x (w x u) + 2 w x Phi eta' + Phi eta'']`` (``w = 2 G p'`` the body
+angular velocity) gives the inertial forces, with no term dropped:
+
+    R:   m R'' + A [S_Phi eta'' - S~ w' + w x (w x S) + 2 w x (S_Phi eta')]
+    p:   2 G^T [S~ A^T R'' + J w' + w x J w + 2 sum_k eta'_k (tr P_k I - P_k) w + M_we eta'']
+    eta: S_Phi^T A^T R'' + M_we^T w' + [w^T P_k w - |w|^2 tr P_k]_k + 2 [w . sum_l K_lk eta'_l]_k
+         + M_ee eta''
+
+plus the modal stiffness ``diag(omega_k^2) eta`` and stiffness-proportional damping
+``beta diag(omega_k^2) eta'`` (the shell's Kelvin-Voigt damping, modally). Elasticity is linear
+in ``eta``: no geometric stiffening, the method's known limit for large deformation.
+"""
+from __future__ import annotations
+
+import numpy as np
+import scipy.sparse as sp
+
+from ..errors import InputError
+from .rotation import G_matrix, quaternion_from_matrix, rotation_matrix
+
+
+def _axial(Y: np.ndarray) -> np.ndarray:
+    """``int rho a x b`` from ``Y = int rho a b^T`` (..., 3, 3)."""
+    return np.stack([Y[..., 1, 2] - Y[..., 2, 1], Y[..., 2, 0] - Y[..., 0, 2],
+                     Y[..., 0, 1] - Y[..., 1, 0]], axis=-1)
+
+
+def _skew(v):
+    return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
+
+
+class ModalBody:
+    """A shell as a floating-frame body on a rigid ``frame`` (see module docstring).
+
+    ``element``: the shell's element set on its *reference* mesh; ``q_frame_ref``: the frame's
+    pose ``(R, p)`` in that reference configuration; ``q_shell_init``: the shell's initial ANCF
+    coordinates (the frame moved rigidly with it, so that ``eta = 0`` at the start);
+    ``interface``: the nodes clamped to the frame; ``n_modes``; ``damping`` beta [s]."""
+
+    kind = "modal"
+
+    def __init__(self, name, frame, element, interface, n_modes, q_frame_ref, damping=0.0):
+        from ..shell_model import ShellModel
+        self.name = name
+        self.frame = frame
+        self.element = element
+        self.n = int(n_modes)
+        if self.n < 0:
+            raise InputError(f"n_modes: must be >= 0, got {n_modes!r}")
+        self.damping = float(damping)
+        self.offset = -1
+        R0 = np.asarray(q_frame_ref[:3], float)
+        A0 = rotation_matrix(np.asarray(q_frame_ref[3:7], float))
+        q_ref = np.asarray(element.q_ref, float).reshape(-1, 3)
+        n_c = q_ref.shape[0]                        # coefficient vectors (3 per node)
+        t = np.zeros(n_c)
+        t[0::3] = 1.0                               # a unit translation moves positions only
+        C0 = q_ref.copy()
+        C0[0::3] -= R0
+        self.C0 = C0 @ A0                           # in the frame: A0^T (x - R0), A0^T r_u
+        if self.n:
+            model = ShellModel.from_element(element)
+            model.clamp(interface)
+            freqs, shapes = model.modes(self.n)
+            self.omega2 = (2.0 * np.pi * freqs) ** 2
+            Phi = shapes.reshape(self.n, n_c, 3) @ A0      # frame components
+        else:
+            self.omega2 = np.zeros(0)
+            Phi = np.zeros((0, n_c, 3))
+        self.frequencies = np.sqrt(self.omega2) / (2 * np.pi)
+        self.Phi = Phi
+        Ms = sp.csr_matrix(element.scalar_mass_matrix)
+        self.Ms = Ms
+        self.mass = float(t @ (Ms @ t))
+        MsC0 = Ms @ self.C0                                 # (n_c, 3)
+        MsPhi = np.stack([Ms @ P for P in Phi]) if self.n else np.zeros((0, n_c, 3))
+        self.s0 = self.C0.T @ (Ms @ t)                      # (3,)
+        self.S_phi = np.stack([P.T @ (Ms @ t) for P in Phi], axis=1) if self.n else np.zeros((3, 0))
+        self.U0 = self.C0.T @ MsC0                          # (3, 3)
+        self.B = np.stack([self.C0.T @ MP for MP in MsPhi]) if self.n else np.zeros((0, 3, 3))
+        self.X = (np.einsum("kci,lcj->klij", Phi, MsPhi) if self.n else np.zeros((0, 0, 3, 3)))
+        self.M_ee = np.trace(self.X, axis1=2, axis2=3) if self.n else np.zeros((0, 0))
+        self.K_cross = _axial(self.X) if self.n else np.zeros((0, 0, 3))   # [l, k] = int Phi_l x Phi_k
+
+    # ------------------------------------------------------------------ kinematics
+    def coefficients(self, eta) -> np.ndarray:
+        """``C(eta) (n_c, 3)`` in the frame."""
+        return self.C0 + np.einsum("k,kci->ci", eta, self.Phi)
+
+    def ancf_coordinates(self, x_frame, eta) -> np.ndarray:
+        """The shell's equivalent ANCF coordinates ``(n_dof,)`` (global) at frame pose ``(R, p)``
+        and modal coordinates ``eta``: positions ``R + A u``, slopes ``A u_,a``."""
+        A = rotation_matrix(x_frame[3:7])
+        c = self.coefficients(eta) @ A.T
+        c[0::3] += x_frame[:3]
+        return c.ravel()
+
+    def _invariants(self, eta):
+        S = self.s0 + self.S_phi @ eta
+        U = self.U0 + np.einsum("k,kij->ij", eta, self.B + np.swapaxes(self.B, 1, 2)) \
+            + np.einsum("k,l,klij->ij", eta, eta, self.X)
+        J = np.trace(U) * np.eye(3) - U
+        P = np.swapaxes(self.B, 1, 2) + np.einsum("l,klij->kij", eta, self.X)    # P_k = Phi_k^T M_s C
+        M_we = _axial(np.swapaxes(P, 1, 2)).T                                    # (3, n_m)
+        return S, J, P, M_we
+
+    def mass_matrix(self, x):
+        """``M (7 + n_m, 7 + n_m)`` over (R, p, eta) of the shell's material (the frame body's own
+        mass is the frame's)."""
+        p, eta = x[3:7], x[7:]
+        A, G = rotation_matrix(p), G_matrix(p)
+        S, J, _, M_we = self._invariants(eta)
+        T = 2.0 * G                                     # w = T p'
+        n = 7 + self.n
+        M = np.zeros((n, n))
+        M[:3, :3] = self.mass * np.eye(3)
+        M[:3, 3:7] = -A @ _skew(S) @ T
+        M[:3, 7:] = A @ self.S_phi
+        M[3:7, 3:7] = T.T @ J @ T
+        M[3:7, 7:] = T.T @ M_we
+        M[7:, 7:] = self.M_ee
+        M[3:7, :3] = M[:3, 3:7].T
+        M[7:, :3] = M[:3, 7:].T
+        M[7:, 3:7] = M[3:7, 7:].T
+        return M
+
+    def velocity_terms(self, x, v) -> np.ndarray:
+        """Quadratic-velocity inertial terms, elastic and damping forces ``(7 + n_m,)``."""
+        p, eta = x[3:7], x[7:]
+        pd, etad = v[3:7], v[7:]
+        A, G = rotation_matrix(p), G_matrix(p)
+        S, J, P, _ = self._invariants(eta)
+        w = 2.0 * G @ pd
+        out = np.zeros(7 + self.n)
+        out[:3] = A @ (np.cross(w, np.cross(w, S)) + 2.0 * np.cross(w, self.S_phi @ etad))
+        trP = np.trace(P, axis1=1, axis2=2) if self.n else np.zeros(0)
+        nbar = np.cross(w, J @ w)
+        if self.n:
+            nbar = nbar + 2.0 * (np.einsum("k,k->", etad, trP) * w - np.einsum("k,kij,j->i", etad, P, w))
+        out[3:7] = 2.0 * G.T @ nbar
+        if self.n:
+            out[7:] = (np.einsum("i,kij,j->k", w, P, w) - (w @ w) * trP
+                       + 2.0 * np.einsum("i,lki,l->k", w, self.K_cross, etad)
+                       + self.omega2 * (eta + self.damping * etad))
+        return out
+
+    def residual(self, x, v, a) -> np.ndarray:
+        return self.mass_matrix(x) @ a + self.velocity_terms(x, v)
+
+    def tangents(self, x, v, a):
+        """``K = d(residual)/dx``, ``C = d(residual)/dv`` by central differences (the terms are
+        smooth polynomials of the coordinates; steps 1e-6 of each coordinate's scale)."""
+        n = 7 + self.n
+        K, C = np.zeros((n, n)), np.zeros((n, n))
+        scale = np.ones(n)
+        scale[:3] = max(1e-3, float(np.abs(self.C0[0::3]).max()))
+        scale[7:] = 1e-3 * np.sqrt(self.mass) * scale[0] if self.n else 1.0
+        for j in range(n):
+            h = 1e-6 * scale[j]
+            e = np.zeros(n)
+            e[j] = h
+            K[:, j] = (self.residual(x + e, v, a) - self.residual(x - e, v, a)) / (2 * h)
+            hv = 1e-6 * max(scale[j], np.abs(v[j]))
+            e[j] = hv
+            C[:, j] = (self.velocity_terms(x, v + e) - self.velocity_terms(x, v - e)) / (2 * hv)
+        return K, C
+
+    # ------------------------------------------------------------------ diagnostics
+    def kinetic_energy(self, x, v) -> float:
+        return 0.5 * float(v @ (self.mass_matrix(x) @ v))
+
+    def strain_energy(self, x) -> float:
+        eta = x[7:]
+        return 0.5 * float(self.omega2 @ (eta * eta))
+
+    def momenta(self, x, v):
+        """Linear and angular momentum (about the origin) of the shell's material."""
+        M = self.mass_matrix(x)
+        P = M[:3] @ v
+        p, eta = x[3:7], x[7:]
+        A = rotation_matrix(p)
+        S, J, _, M_we = self._invariants(eta)
+        w = 2.0 * G_matrix(p) @ v[3:7]
+        Rd = v[:3]
+        L_rel = A @ (np.cross(S, A.T @ Rd) + J @ w + M_we @ v[7:])
+        return P, np.cross(x[:3], P) + L_rel
+
+    def gravity_force(self, x, g) -> np.ndarray:
+        """Generalized gravity force ``(7 + n_m,)`` of the shell's material for ``g (3,)``."""
+        A, G = rotation_matrix(x[3:7]), G_matrix(x[3:7])
+        S = self.s0 + self.S_phi @ x[7:]
+        gb = A.T @ g
+        return np.concatenate([self.mass * g, 2.0 * G.T @ np.cross(S, gb), self.S_phi.T @ gb])
+
+    def mass_moment(self, x):
+        A = rotation_matrix(x[3:7])
+        S = self.s0 + self.S_phi @ x[7:]
+        return self.mass, self.mass * x[:3] + A @ S
+
+
+def frame_pose(R, A) -> np.ndarray:
+    return np.concatenate([np.asarray(R, float), quaternion_from_matrix(np.asarray(A, float))])

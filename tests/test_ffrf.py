@@ -1,0 +1,152 @@
+"""Floating-frame (hybrid coordinate) bodies: the inertia shape integrals against the ANCF
+shell they come from, zero modes against the engine's rigid body, the modal frequencies against
+the clamped shell, and the motion of a flexible petal against the ANCF shell."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import petalsim as ps
+from petalsim.elements.kirchhoff import KirchhoffShell
+from petalsim.fdst.model import build_geometry, build_laminate
+from petalsim.mbs.modes import natural_modes
+from petalsim.shell_model import ShellModel
+
+#: Newton converged to round-off, so that two formulations of the same equations agree to 1e-10
+#: (at the default tolerance each stops at its own iterate within 1e-10 per step)
+TIGHT = ps.NewtonOptions(tol=1e-14, lam_rtol=1e-12, factorization_cost=1.0)
+
+
+def petal(n_radial=6, n_circ=8):
+    sc = ps.get_preset("default").updated({"mesh": {"petal_n_radial": n_radial, "petal_n_circ": n_circ}})
+    geo = build_geometry(sc)
+    mesh = geo.petal_mesh(0)
+    _, nodes = geo.hinge_edge_nodes(0)
+    P = geo.hinge_points(0)
+    ex, ez = geo.edge_tangent(0), np.array([0.0, 0.0, 1.0])
+    A = np.column_stack([ex, np.cross(ez, ex), ez])
+    return KirchhoffShell(mesh, build_laminate(sc)), nodes, P, A
+
+
+def mass_properties(el):
+    """Mass, centre of mass and inertia about it of a shell, from its scalar mass matrix."""
+    c = el.q_ref.reshape(-1, 3)
+    t = np.where(np.arange(len(c)) % 3 == 0, 1.0, 0.0)
+    w = el.scalar_mass_matrix @ t
+    m = float(t @ w)
+    com = c.T @ w / m
+    C = c.copy()
+    C[0::3] -= com
+    U = C.T @ (el.scalar_mass_matrix @ C)
+    return m, com, np.trace(U) * np.eye(3) - U
+
+
+def test_inertial_forces_are_the_ancf_shells_projected():
+    """At a random state, the modal body's inertial residual equals J^T M (J a + J' v) of the
+    ANCF shell it represents (J = d(ANCF coordinates)/d(R, p, eta), by differences), and its
+    mass matrix J^T M J (both on the tangent space of the Euler-parameter normalization)."""
+    el, nodes, P, A = petal(3, 4)
+    s = ps.System(gravity=None)
+    frame = s.add_rigid_body(2e-4, np.eye(3) * 1e-6, P.mean(axis=0), orientation=A)
+    s.add_modal_shell(frame, el, nodes, 5)
+    body = next(b for b in s._bodies if b.kind == "modal")
+    rng = np.random.default_rng(0)
+    n = 12
+    x = np.concatenate([0.1 * rng.normal(size=3), rng.normal(size=4), 1e-3 * rng.normal(size=5)])
+    x[3:7] /= np.linalg.norm(x[3:7])
+    v, a = rng.normal(size=n), rng.normal(size=n)
+    v[3:7] -= (v[3:7] @ x[3:7]) * x[3:7]
+    a[3:7] -= (a[3:7] @ x[3:7] + v[3:7] @ v[3:7]) * x[3:7]
+    E = lambda y: body.ancf_coordinates(y[:7], y[7:])
+    h, hh = 1e-6, 1e-4
+    J = np.column_stack([(E(x + h * e) - E(x - h * e)) / (2 * h) for e in np.eye(n)])
+    Jdv = (E(x + hh * v) - 2 * E(x) + E(x - hh * v)) / hh ** 2
+    M = el.mass_matrix
+    ref = J.T @ (M @ (J @ a + Jdv))
+    got = body.residual(x, v, a) - np.r_[np.zeros(7), body.omega2 * x[7:]]
+    T = np.eye(n)
+    T[3:7, 3:7] -= np.outer(x[3:7], x[3:7])
+    assert np.abs(T @ (got - ref)).max() < 1e-8 * np.abs(ref).max()
+    assert np.abs(T @ (body.mass_matrix(x) - J.T @ M @ J) @ T).max() < 1e-9 * np.abs(body.mass_matrix(x)).max()
+
+
+def test_zero_modes_move_as_the_engines_rigid_body():
+    """A petal with no modes on a frame at its centre of mass, swung by a spring about a hinge
+    line: the same hinge angle as a rigid body of the same mass and inertia, to 1e-10."""
+    el, nodes, P, A = petal(3, 4)
+    m, com, J_shell = mass_properties(el)
+    mf, Jf = 1e-3, np.eye(3) * 1e-5
+    angles = []
+    for rigid in (True, False):
+        s = ps.System(gravity=None)
+        if rigid:
+            body = s.add_rigid_body(mf + m, Jf + J_shell, com)
+        else:
+            body = s.add_rigid_body(mf, Jf, com)
+            s.add_modal_shell(body, el, nodes, 0)
+        hinge = s.add_revolute(s.ground, body, point=P[0], axis=P[1] - P[0])
+        s.add_torsional_spring_damper(hinge, 1.7, 0.01, target_angle=0.5)
+        out = s.simulate(0.3, 1e-3, output_every=10, throw=True, newton=TIGHT)
+        angles.append(out.joint_angle(hinge))
+    assert np.abs(angles[1] - angles[0]).max() < 1e-10
+    assert angles[0].max() > 0.3
+
+
+def test_locked_frame_gives_the_clamped_shells_frequencies():
+    """Frame locked by a servo: the system's natural frequencies are the shell's, clamped at the
+    interface (ShellModel.modes), to 1e-9; and they are the modes the body keeps."""
+    el, nodes, P, A = petal()
+    s = ps.System(gravity=None)
+    frame = s.add_rigid_body(2e-4, np.eye(3) * 1e-6, P.mean(axis=0), orientation=A)
+    s.add_modal_shell(frame, el, nodes, 8)
+    hinge = s.add_revolute(s.ground, frame, point=P[0], axis=P[1] - P[0])
+    s.add_servo(hinge, lambda t: 0.0, lambda t: 0.0, lambda t: 0.0)
+    p = s.compile()
+    f = natural_modes(p, p.q0, 6).frequency
+    model = ShellModel.from_element(el)
+    model.clamp(nodes)
+    f_ref = model.modes(6)[0]
+    assert np.abs(f / f_ref - 1).max() < 1e-9
+
+
+def test_flexible_swing_against_the_ancf_shell():
+    """A petal swung open by a spring (released over 5 ms), no damping, rho_inf = 1: the hinge
+    angle of the modal body with 12 modes follows the ANCF shell's to 2% of the swing over
+    0.3 s, and both keep their energy to 0.2%."""
+    el, nodes, P, A = petal(3, 4)
+    runs = []
+    for modal in (False, True):
+        s = ps.System(gravity=None)
+        frame = s.add_rigid_body(2e-4, np.eye(3) * 1e-6, P.mean(axis=0), orientation=A)
+        if modal:
+            s.add_modal_shell(frame, el, nodes, 12)
+        else:
+            s.attach(s.add_shell(el), frame, nodes)
+        hinge = s.add_revolute(s.ground, frame, point=P[0], axis=P[1] - P[0])
+        s.add_torsional_spring_damper(hinge, 1.7, 0.0, target_angle=0.5, release_time=0.005)
+        out = s.simulate(0.3, 1e-3, rho_inf=1.0, output_every=25, throw=True)
+        runs.append((out.joint_angle(hinge), out.outputs["energy"][1:]))
+    (a0, e0), (a1, e1) = runs
+    assert np.abs(a1 - a0).max() < 0.02 * np.abs(a0).max()
+    for e in (e0, e1):
+        assert np.ptp(e) < 2e-3 * e.mean()
+
+
+def test_gravity_on_a_modal_pendulum():
+    """Zero modes, frame at the shell's centre of mass, a hinge on the petal's hinge line, under
+    gravity: the same pendulum as the rigid body with the same mass and inertia, to 1e-10 rad."""
+    el, nodes, P, A = petal(3, 4)
+    m, com, J_shell = mass_properties(el)
+    angles = []
+    for rigid in (True, False):
+        s = ps.System(gravity=(0.0, 0.0, -9.81))
+        if rigid:
+            body = s.add_rigid_body(1e-3 + m, np.eye(3) * 1e-5 + J_shell, com)
+        else:
+            body = s.add_rigid_body(1e-3, np.eye(3) * 1e-5, com)
+            s.add_modal_shell(body, el, nodes, 0)
+        hinge = s.add_revolute(s.ground, body, point=P[0], axis=P[1] - P[0])
+        out = s.simulate(0.3, 1e-3, output_every=10, throw=True, newton=TIGHT)
+        angles.append(out.joint_angle(hinge))
+    assert np.abs(angles[1] - angles[0]).max() < 1e-10
+    assert np.abs(angles[0]).max() > 0.05
