@@ -150,3 +150,28 @@ def test_gravity_on_a_modal_pendulum():
         angles.append(out.joint_angle(hinge))
     assert np.abs(angles[1] - angles[0]).max() < 1e-10
     assert np.abs(angles[0]).max() > 0.05
+
+
+def test_telescope_petal_by_hybrid_coordinates_matches_the_ancf_shell():
+    """Petal A1 by servo, coarse mesh: the hybrid coordinate petal (12 modes on its hinge
+    bracket) against the ANCF shell. Over 0.8 s (peak Q0 ~ 5 mm) the peak Q0 within 1% and the
+    center force within 2%; over 0.4 s (~ 25 mm: the linear modes part from the nonlinear shell)
+    within the required 5%; the deployed telescope's lowest frequencies within 0.5%."""
+    from petalsim.fdst.model import build_model
+    from petalsim.fdst.modes import modes_at_opening
+    base = ps.get_preset("servo").updated({
+        "servo": {"duration": 0.4}, "simulation": {"t_end": 0.5, "dt": 2e-3},
+        "output": {"every": 5, "vtu_every": 0, "plots": False},
+        "mesh": {"center_n": 4, "center_n_radial": 3, "petal_n_radial": 3, "petal_n_circ": 4}})
+    for duration, rel in ((0.8, 0.01), (0.4, 0.05)):
+        runs, freqs = [], []
+        for method in ("ancf-shell", "hcm"):
+            sc = base.updated({"petals": {"A1": {"method": method}}, "servo": {"duration": duration},
+                               "simulation": {"t_end": duration}})
+            runs.append(ps.run(sc))
+            freqs.append(modes_at_opening(build_model(sc), None, 4).frequency)
+        q = [np.abs(ds["q0_deformation"].values[:, 0]).max() for ds in runs]
+        f = [np.abs(ds["center_force"].values).max() for ds in runs]
+        assert q[1] == pytest.approx(q[0], rel=rel) and q[0] > 1e-3
+        assert f[1] == pytest.approx(f[0], rel=2 * rel)
+        np.testing.assert_allclose(freqs[1], freqs[0], rtol=5e-3)

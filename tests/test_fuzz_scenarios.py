@@ -148,6 +148,7 @@ SPEC = {
     "petals.<A1..A8>.fold_angle": F("float", "deg", 85.0, lo=0.0, hi=180.0, lo_open=True, hi_open=True),
     "petals.<A1..A8>.drive": F("choice", default="hold", choices=("elastic", "servo", "hold")),
     "petals.<A1..A8>.start_time": F("float", "s", 0.0, **NONNEG),
+    "petals.<A1..A8>.method": F("choice", default="ancf-shell", choices=("ancf-shell", "hcm")),
     "elastic.stiffness": F("float", "N mm/deg", 30.0, **POS),
     "elastic.damping": F("float", "N mm s/deg", 25.0, **NONNEG),
     "elastic.free_angle_offset": F("float", "deg", 0.0, lo=0.0, hi=180.0, hi_open=True),
@@ -163,6 +164,7 @@ SPEC = {
     "output.every": F("int", None, 10, lo=1),
     "output.vtu_every": F("int", None, 5, lo=0),
     "output.plots": F("bool", default=True),
+    "hcm.n_modes": F("int", None, 12, lo=0, hi=200),
     "optics.enabled": F("bool", default=True),
     "optics.wavelength": F("float", "nm", 633.0, **POS),
     "optics.n_zernike": F("int", None, 36, lo=3, hi=105),
@@ -175,7 +177,7 @@ SPEC = {
 }
 TABLES = {  # table path -> its keys
     "": ["name", "description", "support", "geometry", "mass", "laminate", "mesh", "petals",
-         "elastic", "servo", "simulation", "output", "optics", "modes"],
+         "elastic", "servo", "simulation", "output", "hcm", "optics", "modes"],
     "petals": list(PETALS),
 }
 for _p in SPEC:
@@ -407,6 +409,8 @@ def valid_scenario(draw):
                 put(f"{p}.drive", pk.choice(("elastic", "servo", "hold")))
             if maybe():
                 put(f"{p}.start_time", *quantity(pk, "s", 1e-3, 10.0, log=True, edges=(0.0,)))
+            if maybe():
+                put(f"{p}.method", pk.choice(("ancf-shell", "hcm")))
     for key, unit, lo, hi, log, edges in (
             ("stiffness", "N mm/deg", 0.01, 100.0, True, ()),
             ("damping", "N mm s/deg", 1e-3, 100.0, True, (0.0,)),
@@ -458,6 +462,8 @@ def valid_scenario(draw):
         put("output.vtu_every", pk.integer(0, 100))
     if maybe():
         put("output.plots", pk.boolean())
+    if maybe():
+        put("hcm.n_modes", pk.integer(0, 20))
     if maybe():
         put("optics.wavelength", *quantity(pk, "nm", 1e-7, 2e-5, log=True))
     if maybe():
@@ -572,7 +578,7 @@ def broken_scenario(draw, category):
         return doc, category, path
     if category == "table type":
         tables = ["geometry", "mass", "laminate", "mesh", "petals", "elastic", "servo", "simulation",
-                  "output", "optics", "modes", "laminate.custom"] + [f"petals.{n}" for n in PETALS]
+                  "output", "hcm", "optics", "modes", "laminate.custom"] + [f"petals.{n}" for n in PETALS]
         path = uniform(draw, tables)
         del_path(doc, path)
         set_path(doc, path, uniform(draw, [5, "x", [1, 2], True, 1.5]))

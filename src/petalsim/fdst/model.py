@@ -19,6 +19,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..elements.kirchhoff import KirchhoffShell
+from ..errors import InputError
 from ..laminate import Laminate
 from ..mbs import System
 from .scenario import Scenario, servo_motion
@@ -109,11 +110,15 @@ def build_model(sc: Scenario) -> FdstModel:
         el = KirchhoffShell(geo.petal_mesh(k), petal_lam, **shell)
         elements[name] = el
         R, t = geo.fold_transform(k, bool(fwd[k]), fold[k])
-        c = el.q_ref.reshape(-1, 3) @ R.T
-        c[0::3] += t
-        body = system.add_shell(el, q0=c.ravel(), damping=beta, name=name)
+        if spec.method == "hcm":
+            body = None                    # the modal body is built on its bracket in _hinge
+        else:
+            c = el.q_ref.reshape(-1, 3) @ R.T
+            c[0::3] += t
+            body = system.add_shell(el, q0=c.ravel(), damping=beta, name=name)
+        joint, bracket, body = _hinge(system, sc, geo, k, center, body, bool(fwd[k]), fold[k], R, t, name,
+                                      element=el, damping=beta)
         petals.append(body)
-        joint, bracket = _hinge(system, sc, geo, k, center, body, bool(fwd[k]), fold[k], R, t, name)
         joints.append(joint)
         brackets.append(bracket)
         _add_drive(system, sc, joint, spec, fold[k])
@@ -130,7 +135,7 @@ def build_model(sc: Scenario) -> FdstModel:
 
 
 def _hinge(system: System, sc: Scenario, geo: MirrorGeometry, k: int, center, petal, forward: bool,
-           theta0: float, R: np.ndarray, t: np.ndarray, name: str):
+           theta0: float, R: np.ndarray, t: np.ndarray, name: str, element=None, damping=0.0):
     """A revolute hinge between two rigid brackets, one bonded (position and slopes) to the
     center mirror's edge nodes between the hinge points, one to the petal's.
 
@@ -139,8 +144,10 @@ def _hinge(system: System, sc: Scenario, geo: MirrorGeometry, k: int, center, pe
     for the elastic hinge's 2.5 N m start torque); a bracket spreads it along the edge as a real
     hinge fitting does. The joint turns the petal open: its angle is the opening angle (0 folded,
     the fold angle deployed), positive about the reversed fold axis, so that the library's joint
-    angle, rate and torque are the opening angle, its rate and the drive's opening torque. Returns
-    the joint handle and the petal-side bracket (the rigid frame of the petal's root)."""
+    angle, rate and torque are the opening angle, its rate and the drive's opening torque. A
+    hybrid-coordinate petal (``petal`` None) is a modal body on the petal-side bracket, clamped
+    on the same nodes. Returns the joint handle, the petal-side bracket (the rigid frame of the
+    petal's root) and the petal's body handle."""
     nodes_c, nodes_p = geo.hinge_edge_nodes(k)
     P = geo.hinge_points(k)
     mid = P.mean(axis=0)
@@ -154,10 +161,17 @@ def _hinge(system: System, sc: Scenario, geo: MirrorGeometry, k: int, center, pe
     bc = system.add_rigid_body(m, J, mid, orientation=A, name=f"bracket_C{k + 1}")
     bp = system.add_rigid_body(m, J, R @ mid + t, orientation=R @ A, name=f"bracket_{name}")
     system.attach(center, bc, nodes_c, name=f"bond_C{k + 1}")
-    system.attach(petal, bp, nodes_p, name=f"bond_{name}")
+    if petal is None:
+        try:
+            petal = system.add_modal_shell(bp, element, nodes_p, sc.hcm.n_modes, frame_reference=(mid, A),
+                                           damping=damping, name=name)
+        except InputError as exc:
+            raise InputError(f"hcm.{exc} on petal {name}'s mesh; use fewer modes or a finer mesh") from None
+    else:
+        system.attach(petal, bp, nodes_p, name=f"bond_{name}")
     joint = system.add_revolute(bc, bp, point=P[0], axis=-geo.fold_axis(k, forward), initial_angle=0.0,
                                 name=f"hinge_{name}")
-    return joint, bp
+    return joint, bp, petal
 
 
 def _add_drive(system: System, sc: Scenario, joint, spec, theta0: float) -> None:

@@ -50,17 +50,40 @@ class ModalAnalysis:
     """Modes of an :class:`~petalsim.fdst.model.FdstModel` about given states."""
 
     def __init__(self, model, problem):
+        from .observer import FdstObserver
         self.model, self.problem = model, problem
-        sysm = model.system
-        self.slices = [sysm.coordinate_slice(h) for h in [model.center] + list(model.petals)]
+        self.obs = FdstObserver(model)              # the sub-mirrors' (equivalent) ANCF coordinates
+
+    def _sub_mirror(self, i, q, shapes):
+        """Node positions ``(n_nodes, 3)``, nodal mode shapes ``(n_nodes, 3, k)`` and kinetic
+        energies ``(k,)`` of the modes in sub-mirror ``i``."""
+        obs = self.obs
+        sl = obs.slices[i]
+        if i not in obs.modal:
+            phi = shapes[sl]
+            energy = np.einsum("ik,ik->k", phi, self._mass[sl, sl] @ phi)
+            return q[sl].reshape(-1, 3, 3)[:, 0], phi.reshape(-1, 3, 3, phi.shape[1])[:, 0], energy
+        b, fsl = obs.modal[i]
+        g = np.r_[np.arange(fsl.start, fsl.stop), np.arange(sl.start, sl.stop)]
+        phi = shapes[g]
+        energy = np.einsum("ik,ik->k", phi, b.mass_matrix(q[g]) @ phi)
+        # equivalent ANCF shapes: central differences of the map to ANCF coordinates
+        e = obs.coords(q, i)
+        h = 1e-6 * max(1.0, float(np.abs(q[g]).max()))
+        dq = np.zeros((len(q), phi.shape[1]))
+        dq[g] = phi
+        d = np.stack([(obs.coords(q + h * dq[:, k], i) - obs.coords(q - h * dq[:, k], i)) / (2 * h)
+                      for k in range(phi.shape[1])], axis=1)
+        return e.reshape(-1, 3, 3)[:, 0], d.reshape(-1, 3, 3, phi.shape[1])[:, 0], energy
 
     def __call__(self, t, q, v=None, a=None, lam=None, count: int = 12, opening=None) -> ModalState:
         md = natural_modes(self.problem, q, count, t=t, v=v, a=a, lam=lam)
-        shells = md.participation(self.slices)
+        self._mass = md.mass
+        parts = [self._sub_mirror(i, q, md.shapes) for i in range(9)]
+        shells = np.column_stack([p[2] for p in parts])
         part = np.column_stack([shells, np.clip(1.0 - shells.sum(axis=1), 0.0, None)])
-        shapes = np.concatenate([md.shapes[sl].reshape(-1, 3, 3, md.shapes.shape[1])[:, 0]
-                                 for sl in self.slices])          # (n_nodes, 3, k)
-        points = np.vstack([q[sl].reshape(-1, 3, 3)[:, 0] for sl in self.slices])
+        shapes = np.concatenate([p[1] for p in parts])           # (n_nodes, 3, k)
+        points = np.vstack([p[0] for p in parts])
         return ModalState(float(t), None if opening is None else np.asarray(opening, float),
                           md.frequency, part, np.moveaxis(shapes, 2, 0), points)
 
@@ -77,10 +100,11 @@ def configuration(model, problem, opening) -> np.ndarray:
         Rh, th = geo.fold_transform(k, fwd, fold - float(opening[k]))
         T = Rh @ Rf.T
         d = th - T @ tf
-        sl = sysm.coordinate_slice(model.petals[k])
-        c = q[sl].reshape(-1, 3) @ T.T
-        c[0::3] += d
-        q[sl] = c.ravel()
+        if sysm._body(model.petals[k]).kind != "modal":    # a modal petal moves with its bracket
+            sl = sysm.coordinate_slice(model.petals[k])
+            c = q[sl].reshape(-1, 3) @ T.T
+            c[0::3] += d
+            q[sl] = c.ravel()
         bs = sysm.coordinate_slice(model.brackets[k])
         x = q[bs]
         q[bs] = np.concatenate([T @ x[:3] + d, quaternion_from_matrix(T @ rotation_matrix(x[3:7]))])

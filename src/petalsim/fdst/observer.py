@@ -23,6 +23,12 @@ class FdstObserver:
         sysm = model.system
         self.bodies = [model.center] + list(model.petals)
         self.slices = [sysm.coordinate_slice(h) for h in self.bodies]
+        # hybrid-coordinate petals: (modal body, its frame's coordinate slice)
+        self.modal = {}
+        for i, h in enumerate(self.bodies):
+            b = sysm._body(h)
+            if b.kind == "modal":
+                self.modal[i] = (b, slice(b.frame.offset, b.frame.offset + 7))
         self.sc_slice = None if model.spacecraft is None else sysm.coordinate_slice(model.spacecraft)
         self.bracket_slices = [sysm.coordinate_slice(h) for h in model.brackets]
         # every hinge bracket (both sides): part of the mirror when its momentum rate is summed
@@ -56,8 +62,16 @@ class FdstObserver:
         return self._optics
 
     # ---------------------------------------------------------------- state access
+    def coords(self, q, i) -> np.ndarray:
+        """ANCF coordinates of sub-mirror ``i`` (0 = C, 1..8 = A1..A8): its own, or those
+        equivalent to a hybrid-coordinate petal's frame pose and modal coordinates."""
+        if i in self.modal:
+            b, fsl = self.modal[i]
+            return b.ancf_coordinates(q[fsl], q[self.slices[i]])
+        return q[self.slices[i]]
+
     def _nodes(self, q, i):
-        return q[self.slices[i]].reshape(-1, 3, 3)
+        return self.coords(q, i).reshape(-1, 3, 3)
 
     @staticmethod
     def _pose(q, sl):
@@ -126,7 +140,7 @@ class FdstObserver:
         vals["mirror_center_displacement"] = t_hub.copy()
         sat = self.satellite_position(q)
         vals["satellite_displacement"] = (sat - self.initial["sat"]) if sat is not None else np.full(3, np.nan)
-        vals["center_force"] = -self.mirror_momentum_rate(acc)
+        vals["center_force"] = -self.mirror_momentum_rate(q, v, acc)
         vals.update(self.surface_figures(q, ang, t_hub, R_hub))
         for key in ("energy", "momentum_linear", "momentum_angular", "center_of_mass", "constraint_violation"):
             if key in outputs:
@@ -140,7 +154,7 @@ class FdstObserver:
 
     def surface_figures(self, q, angles, t_hub, R_hub) -> dict:
         """Per sub-mirror and whole-aperture surface RMS (area integrals at quadrature points)."""
-        pts = [rule.positions(q[sl]) for rule, sl in zip(self.rules, self.slices)]
+        pts = [rule.positions(self.coords(q, i)) for i, rule in enumerate(self.rules)]
         rms = np.array([mt.surface_rms(rule.points.reshape(-1, 3), rule.normals.reshape(-1, 3), x,
                                        rule.weights.ravel()) for rule, x in zip(self.rules, pts)])
         deployed = np.abs(angles) <= mt.DEPLOYED_TOLERANCE
@@ -164,11 +178,16 @@ class FdstObserver:
         x = q[self.sc_slice]
         return x[:3] + rotation_matrix(x[3:7]) @ self.m.satellite_offset
 
-    def mirror_momentum_rate(self, acc):
+    def mirror_momentum_rate(self, q, v, acc):
         """d/dt of the linear momentum of the mirror (shells and hinge brackets) [N]: the force
         the hub exerts on it."""
         total = np.zeros(3)
         for i, Mh in enumerate(self.mass_h):
+            if i in self.modal:               # the inertial force's translation rows
+                b, fsl = self.modal[i]
+                g = np.r_[np.arange(fsl.start, fsl.stop), np.arange(self.slices[i].start, self.slices[i].stop)]
+                total += (b.mass_matrix(q[g]) @ acc[g] + b.velocity_terms(q[g], v[g]))[:3]
+                continue
             A = acc[self.slices[i]].reshape(-1, 3)
             total += (Mh @ A)[0::3].sum(axis=0)     # position-coefficient rows (partition of unity)
         for sl, m in self.all_brackets:

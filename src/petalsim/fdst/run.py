@@ -181,6 +181,8 @@ def build_checked(sc):
     try:
         return build_model(sc)
     except InputError as exc:
+        if str(exc).startswith("hcm."):
+            raise
         raise InputError(f"geometry / mesh: the scenario's shell meshes cannot be built ({exc}); "
                          "change geometry.hub_radius, geometry.center_circumdiameter, "
                          "geometry.aperture_radius or the mesh.* counts and ratios") from None

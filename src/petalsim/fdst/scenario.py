@@ -26,7 +26,7 @@ from ..schema import (NON_NEGATIVE, POSITIVE, Choice, Document, Range, format_sc
 from .names import PETALS
 
 __all__ = ["Scenario", "Geometry", "Mass", "Ply", "LaminateSpec", "MeshSpec", "Petal", "Petals",
-           "ElasticHinge", "Servo", "Simulation", "Output", "Optics", "Modes", "PETALS", "load_scenario",
+           "ElasticHinge", "Servo", "Simulation", "Output", "Optics", "Modes", "Hcm", "PETALS", "load_scenario",
            "format_schema", "servo_motion"]
 
 MATERIALS = {"T300/5208": materials.T300_5208}
@@ -185,6 +185,8 @@ class Petal:
     drive: str = param("hold", check=Choice(("elastic", "servo", "hold")),
                        doc="elastic = spring-damper hinge ([elastic]); servo = prescribed angle ([servo]); hold = held at the fold angle")
     start_time: float = param(0.0, unit="s", check=NON_NEGATIVE, doc="time the drive starts (held folded before)")
+    method: str = param("ancf-shell", check=Choice(("ancf-shell", "hcm")),
+                        doc="ancf-shell = nonlinear ANCF shell; hcm = hybrid coordinate method: the petal's hinge bracket as a floating reference frame carrying hcm.n_modes fixed-interface modes of the same shell (linear elasticity, full inertia coupling)")
 
 
 def _petal(fold):
@@ -291,6 +293,12 @@ class Output:
 
 
 @dataclass(frozen=True)
+class Hcm:
+    """The hybrid coordinate method's petals (``petals.Ak.method = "hcm"``)."""
+    n_modes: int = param(12, check=Range(0.0, 200.0), doc="fixed-interface modes of the petal clamped on its hinge bracket, lowest first (0: a rigid petal)")
+
+
+@dataclass(frozen=True)
 class Optics:
     """Optics of the deployed aperture, per output frame (definitions in docs/model.md)."""
     enabled: bool = param(True, doc="compute the optics (Zernike terms, wavefront error, Strehl ratio, petal co-phasing errors, surface maps) at every deployed output")
@@ -329,6 +337,7 @@ class Scenario(Document):
     servo: Servo = param(doc="servo law parameters", factory=Servo)
     simulation: Simulation = param(doc="time integration", factory=Simulation)
     output: Output = param(doc="output cadence", factory=Output)
+    hcm: Hcm = param(doc="hybrid coordinate method", factory=Hcm)
     optics: Optics = param(doc="optics of the deployed aperture", factory=Optics)
     modes: Modes = param(doc="modal analysis along the run", factory=Modes)
 

@@ -84,6 +84,10 @@ class ModalBody:
         if self.n:
             model = ShellModel.from_element(element)
             model.clamp(interface)
+            n_free = model._reduction.shape[1]
+            if self.n >= n_free:
+                raise InputError(f"n_modes: at most {n_free - 1} (the shell clamped on its interface has "
+                                 f"{n_free} degrees of freedom), got {self.n}")
             freqs, shapes = model.modes(self.n)
             self.omega2 = (2.0 * np.pi * freqs) ** 2
             Phi = shapes.reshape(self.n, n_c, 3) @ A0      # frame components
