@@ -148,7 +148,7 @@ SPEC = {
     "petals.<A1..A8>.fold_angle": F("float", "deg", 85.0, lo=0.0, hi=180.0, lo_open=True, hi_open=True),
     "petals.<A1..A8>.drive": F("choice", default="hold", choices=("elastic", "servo", "hold")),
     "petals.<A1..A8>.start_time": F("float", "s", 0.0, **NONNEG),
-    "petals.<A1..A8>.method": F("choice", default="ancf-shell", choices=("ancf-shell", "hcm")),
+    "petals.<A1..A8>.method": F("choice", default="ancf-shell", choices=("ancf-shell", "ancf-plate", "hcm")),
     "elastic.stiffness": F("float", "N mm/deg", 30.0, **POS),
     "elastic.damping": F("float", "N mm s/deg", 25.0, **NONNEG),
     "elastic.free_angle_offset": F("float", "deg", 0.0, lo=0.0, hi=180.0, hi_open=True),
@@ -410,7 +410,7 @@ def valid_scenario(draw):
             if maybe():
                 put(f"{p}.start_time", *quantity(pk, "s", 1e-3, 10.0, log=True, edges=(0.0,)))
             if maybe():
-                put(f"{p}.method", pk.choice(("ancf-shell", "hcm")))
+                put(f"{p}.method", pk.choice(("ancf-shell", "ancf-plate", "hcm")))
     for key, unit, lo, hi, log, edges in (
             ("stiffness", "N mm/deg", 0.01, 100.0, True, ()),
             ("damping", "N mm s/deg", 1e-3, 100.0, True, (0.0,)),

@@ -313,6 +313,20 @@ def sphere_surface(radius: float) -> SurfaceMap:
     return surface
 
 
+def plane_surface(height: float = 0.0) -> SurfaceMap:
+    """The horizontal plane ``z = height`` in the plan-view chart ``(u, v) = (x, y)``; normal +z."""
+    z0 = float(height)
+
+    def surface(U, V):
+        x = np.asarray(U, dtype=float)
+        y = np.asarray(V, dtype=float)
+        one, zero = np.ones_like(x), np.zeros_like(x)
+        return (np.stack([x, y, np.full_like(x, z0)], axis=-1), np.stack([one, zero, zero], axis=-1),
+                np.stack([zero, one, zero], axis=-1))
+
+    return surface
+
+
 def paraboloid_surface(focal_length: float) -> SurfaceMap:
     """Paraboloid ``z = (x^2 + y^2) / (4 f)`` in the plan-view chart ``(u, v) = (x, y)``.
 

@@ -42,6 +42,8 @@ class MirrorGeometry:
     n_radial, n_circ, petal_ratio : petal subdivisions from the hinge edge to the rim and along
         the hinge edge, and the growth ratio of the radial steps
     hinge_fractions : positions of the two hinge points along each edge (0..1)
+    flat_petals : per petal, True for the paper's ANCF plate (:func:`petalsim.fdst.mesh.flat_petal`
+        on the plane of its hinge line) instead of the paraboloidal shell
     """
 
     focal_length: float = 1.0
@@ -55,6 +57,7 @@ class MirrorGeometry:
     n_circ: int = 8
     petal_ratio: float = 1.3
     hinge_fractions: tuple[float, float] = (0.25, 0.75)
+    flat_petals: tuple[bool, ...] = (False,) * 8
 
     def __post_init__(self):
         if self.center_circum_radius * np.cos(np.pi / 8) >= self.aperture_radius:
@@ -79,10 +82,18 @@ class MirrorGeometry:
 
     @cached_property
     def _petal_meshes(self):
-        return tuple(fmesh.paraboloid_petal(self.focal_length, self.center_circum_radius,
-                                             self.aperture_radius, self.n_radial, self.n_circ, k,
-                                             self.petal_ratio)
-                     for k in range(8))
+        out = []
+        for k in range(8):
+            args = (self.focal_length, self.center_circum_radius, self.aperture_radius, self.n_radial,
+                    self.n_circ, k, self.petal_ratio)
+            if self.flat_petals[k]:
+                jc = [int(round(f * self.n_center)) for f in self.hinge_fractions]
+                ends = self.center_mesh.node_sets[f"edge{k}"][jc]
+                z_hinge = float(self.center_mesh.nodes[ends, 2].mean())   # both hinge points: same r
+                out.append(fmesh.flat_petal(*args, height=z_hinge))
+            else:
+                out.append(fmesh.paraboloid_petal(*args))
+        return tuple(out)
 
     @property
     def hub_nodes(self) -> np.ndarray:

@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import InputError, require_positive
-from ..mesh import ShellMesh, grid_quads, require_count, from_chart, graded, paraboloid_surface
+from ..mesh import ShellMesh, grid_quads, require_count, from_chart, graded, paraboloid_surface, plane_surface
 
 __all__ = ["octagon_vertex", "octagon_edge_points", "paraboloid_octagon", "paraboloid_octagon_ring",
            "paraboloid_petal", "meridian_directions"]
@@ -153,8 +153,17 @@ def meridian_directions(uv: np.ndarray) -> np.ndarray:
     return np.column_stack([uv / np.where(r > 0, r, 1.0), np.zeros(len(uv))])
 
 
+def flat_petal(focal_length: float, circum_radius: float, aperture_radius: float, n_radial: int,
+               n_circ: int, k: int = 0, ratio: float = 1.0, height: float = 0.0) -> ShellMesh:
+    """Petal A_{k+1} as a flat plate: the same plan-view outline, nodes, node sets and laminate
+    directions as :func:`paraboloid_petal`, on the horizontal plane ``z = height`` (the plane of
+    its hinge line: the paper's ANCF plate, which ignores the curvature)."""
+    return paraboloid_petal(focal_length, circum_radius, aperture_radius, n_radial, n_circ, k, ratio,
+                            surface=plane_surface(height))
+
+
 def paraboloid_petal(focal_length: float, circum_radius: float, aperture_radius: float,
-                     n_radial: int, n_circ: int, k: int = 0, ratio: float = 1.0) -> ShellMesh:
+                     n_radial: int, n_circ: int, k: int = 0, ratio: float = 1.0, surface=None) -> ShellMesh:
     """Petal A_{k+1} of the F-DST: between octagon edge ``k`` and the rim, on ``z = r^2/(4f)``.
 
     Plan-view region bounded by octagon edge ``k`` (see :func:`paraboloid_octagon`), the rim
@@ -196,5 +205,5 @@ def paraboloid_petal(focal_length: float, circum_radius: float, aperture_radius:
             "corners": np.array([ids[0, 0], ids[0, -1], ids[-1, -1], ids[-1, 0]]),
             "hinge_edge": ids[:, 0], "rim": ids[:, -1], "side0": ids[0, :], "side1": ids[-1, :],
             "rim_mid": np.array([ids[mid, -1]]), "hinge_mid": np.array([ids[mid, 0]])}
-    mesh = from_chart(chart, quads, paraboloid_surface(f), sets)
+    mesh = from_chart(chart, quads, paraboloid_surface(f) if surface is None else surface, sets)
     return mesh.with_directions(meridian_directions)

@@ -51,7 +51,8 @@ def build_geometry(sc: Scenario) -> MirrorGeometry:
                           center_circum_radius=0.5 * g.center_circumdiameter, hub_radius=g.hub_radius,
                           n_center=m.center_n, n_center_radial=m.center_n_radial,
                           center_ratio=m.center_ratio, n_radial=m.petal_n_radial, n_circ=m.petal_n_circ,
-                          petal_ratio=m.petal_ratio, hinge_fractions=tuple(g.hinge_fractions))
+                          petal_ratio=m.petal_ratio, hinge_fractions=tuple(g.hinge_fractions),
+                          flat_petals=tuple(sc.petals[n].method == "ancf-plate" for n in PETALS))
 
 
 def build_laminate(sc: Scenario, extra_angle: float = 0.0) -> Laminate:

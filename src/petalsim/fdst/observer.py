@@ -161,7 +161,7 @@ class FdstObserver:
         total = total_ptt = np.nan
         optics = ApertureOptics.undeployed(self.optics_spec.n_zernike)
         self.aperture_points = None
-        if deployed.all():
+        if deployed.all() and not any(self.m.geometry.flat_petals):   # a flat plate is no mirror
             y = (np.vstack(pts) - t_hub) @ R_hub              # back into the ideal mirror's frame
             w = np.concatenate([rule.weights.ravel() for rule in self.rules])
             d = mt.paraboloid_deviation(y, self.focal_length)

@@ -64,6 +64,11 @@ _PRESETS = (
            "servo, 10 s (paper Figs. 16-23)",
            {"support": "free-floating", "petals": _deploy(["A1", "A3", "A5", "A7"], "servo"),
             "simulation": {"t_end": 10.0}}),
+    Preset("method-comparison", "A1 deploys by its elastic hinge on a fixed center, 4 s: the scenario of "
+           "the paper's method comparison (Fig. 10; run it with petals.A1.method = ancf-shell, "
+           "ancf-plate and hcm: petalsim.fdst.methods.compare)",
+           {"support": "center-fixed", "petals": _deploy(["A1"], "elastic"),
+            "simulation": {"t_end": 4.0}}),
     Preset("all-petals", "free-floating satellite, all eight petals deploy together by servo, 10 s",
            {"support": "free-floating", "petals": _deploy(PETALS, "servo"),
             "simulation": {"t_end": 10.0}}),

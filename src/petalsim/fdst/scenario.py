@@ -185,8 +185,8 @@ class Petal:
     drive: str = param("hold", check=Choice(("elastic", "servo", "hold")),
                        doc="elastic = spring-damper hinge ([elastic]); servo = prescribed angle ([servo]); hold = held at the fold angle")
     start_time: float = param(0.0, unit="s", check=NON_NEGATIVE, doc="time the drive starts (held folded before)")
-    method: str = param("ancf-shell", check=Choice(("ancf-shell", "hcm")),
-                        doc="ancf-shell = nonlinear ANCF shell; hcm = hybrid coordinate method: the petal's hinge bracket as a floating reference frame carrying hcm.n_modes fixed-interface modes of the same shell (linear elasticity, full inertia coupling)")
+    method: str = param("ancf-shell", check=Choice(("ancf-shell", "ancf-plate", "hcm")),
+                        doc="ancf-shell = nonlinear ANCF shell on the paraboloid; ancf-plate = the paper's ANCF plate: the same plan outline and laminate as a flat stress-free plate in the plane of its hinge line (curvature ignored); hcm = hybrid coordinate method: the petal's hinge bracket as a floating reference frame carrying hcm.n_modes fixed-interface modes of the shell (linear elasticity, full inertia coupling)")
 
 
 def _petal(fold):

@@ -1,0 +1,67 @@
+"""The hybrid coordinate method against the ANCF shell on the telescope.
+
+    python benchmarks/hcm.py [--preset all-petals] [--t-end 10] [--modes 12] [--json FILE]
+
+Runs the preset twice through ``petalsim.fdst.run.run_scenario`` (no files): every petal as
+the nonlinear ANCF shell on the default mesh, and every petal as a hybrid-coordinate body
+(``petals.Ak.method = "hcm"``) whose modes come from a twice finer petal mesh (the center mirror
+stays an ANCF shell on the default mesh in both). Prints the wall time of each and the peak Q0
+and JQ0 deformation and sub-mirror surface RMS of each.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import time
+
+import numpy as np
+
+from petalsim.fdst.names import PETALS
+from petalsim.fdst.presets import get_preset
+from petalsim.fdst.run import run_scenario
+
+
+def peaks(sc):
+    got = {"q0": 0.0, "jq0": 0.0, "rms": 0.0}
+
+    def on_output(frame):
+        v = frame.values
+        got["q0"] = max(got["q0"], float(np.abs(v["q0_deformation"]).max()))
+        got["jq0"] = max(got["jq0"], float(np.abs(v["jq0_deformation"]).max()))
+        got["rms"] = max(got["rms"], float(np.nanmax(v["surface_rms"])))
+
+    t0 = time.perf_counter()
+    s = run_scenario(sc, on_output=on_output)
+    got["wall"] = time.perf_counter() - t0
+    got["status"] = s.status
+    got["steps"] = s.n_steps
+    return got
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--preset", default="all-petals")
+    ap.add_argument("--t-end", type=float, default=10.0)
+    ap.add_argument("--modes", type=int, default=12)
+    ap.add_argument("--json", metavar="FILE")
+    a = ap.parse_args(argv)
+    base = get_preset(a.preset).updated({"simulation": {"t_end": a.t_end}, "optics": {"enabled": False}})
+    m = base.mesh
+    hcm = base.updated({"petals": {n: {"method": "hcm"} for n in PETALS}, "hcm": {"n_modes": a.modes},
+                        "mesh": {"petal_n_radial": 2 * m.petal_n_radial, "petal_n_circ": 2 * m.petal_n_circ,
+                                 "petal_ratio": m.petal_ratio ** 0.5}})
+    out = {"preset": a.preset, "t_end": a.t_end, "n_modes": a.modes,
+           "ancf": peaks(base), "hcm": peaks(hcm)}
+    for k in ("ancf", "hcm"):
+        r = out[k]
+        print(f"{k:5s} {r['status']}: {r['wall']:7.1f} s wall, {r['steps']} steps; peak Q0 "
+              f"{r['q0'] * 1e6:.2f} um, JQ0 {r['jq0'] * 1e6:.3f} um, surface RMS {r['rms'] * 1e6:.3f} um")
+    print(f"speed-up {out['ancf']['wall'] / out['hcm']['wall']:.2f}x; Q0 {100 * (out['hcm']['q0'] / out['ancf']['q0'] - 1):+.2f}%")
+    if a.json:
+        with open(a.json, "w") as fh:
+            json.dump(out, fh, indent=1)
+    return out
+
+
+if __name__ == "__main__":
+    main()
