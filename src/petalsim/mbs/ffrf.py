@@ -48,6 +48,17 @@ def _axial(Y: np.ndarray) -> np.ndarray:
                      Y[..., 0, 1] - Y[..., 1, 0]], axis=-1)
 
 
+def _cross(a, b):
+    """Cross product of two 3-vectors (np.cross costs ~30 us of argument handling)."""
+    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
+
+
+def _bcross(a, b):
+    """Row-wise cross products of ``(B, 3)`` arrays."""
+    return np.stack([a[:, 1] * b[:, 2] - a[:, 2] * b[:, 1], a[:, 2] * b[:, 0] - a[:, 0] * b[:, 2],
+                     a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]], axis=1)
+
+
 def _skew(v):
     return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
 
@@ -159,9 +170,9 @@ class ModalBody:
         S, J, P, _ = self._invariants(eta)
         w = 2.0 * G @ pd
         out = np.zeros(7 + self.n)
-        out[:3] = A @ (np.cross(w, np.cross(w, S)) + 2.0 * np.cross(w, self.S_phi @ etad))
+        out[:3] = A @ (_cross(w, _cross(w, S)) + 2.0 * _cross(w, self.S_phi @ etad))
         trP = np.trace(P, axis1=1, axis2=2) if self.n else np.zeros(0)
-        nbar = np.cross(w, J @ w)
+        nbar = _cross(w, J @ w)
         if self.n:
             nbar = nbar + 2.0 * (np.einsum("k,k->", etad, trP) * w - np.einsum("k,kij,j->i", etad, P, w))
         out[3:7] = 2.0 * G.T @ nbar
@@ -172,24 +183,58 @@ class ModalBody:
         return out
 
     def residual(self, x, v, a) -> np.ndarray:
-        return self.mass_matrix(x) @ a + self.velocity_terms(x, v)
+        return self.batch_residual(x[None], v[None], a[None])[0]
+
+    def batch_residual(self, X, V, Acc) -> np.ndarray:
+        """The residual (inertial, elastic and damping terms) at ``B`` states at once:
+        ``X, V, Acc (B, 7 + n_m)`` -> ``(B, 7 + n_m)`` (the tangents' differences in one call)."""
+        p, eta, pd, etad = X[:, 3:7], X[:, 7:], V[:, 3:7], V[:, 7:]
+        A, G = rotation_matrix(p), G_matrix(p)
+        S = self.s0 + eta @ self.S_phi.T                                       # (B, 3)
+        Bs = self.B + np.swapaxes(self.B, 1, 2)
+        U = (self.U0 + np.einsum("bk,kij->bij", eta, Bs)
+             + np.einsum("bk,bl,klij->bij", eta, eta, self.X))
+        J = np.trace(U, axis1=1, axis2=2)[:, None, None] * np.eye(3) - U
+        P = np.swapaxes(self.B, 1, 2)[None] + np.einsum("bl,klij->bkij", eta, self.X)   # (B, k, 3, 3)
+        M_we = _axial(np.swapaxes(P, 2, 3))                                    # (B, k, 3)
+        w = 2.0 * np.einsum("bij,bj->bi", G, pd)
+        wd = 2.0 * np.einsum("bij,bj->bi", G, Acc[:, 3:7])
+        Rdd_b = np.einsum("bji,bj->bi", A, Acc[:, :3])                         # A^T R''
+        Sphi_ed = etad @ self.S_phi.T
+        out = np.empty_like(X)
+        out[:, :3] = self.mass * Acc[:, :3] + np.einsum(
+            "bij,bj->bi", A, _bcross(wd, S) + Acc[:, 7:] @ self.S_phi.T
+            + _bcross(w, _bcross(w, S)) + 2.0 * _bcross(w, Sphi_ed))
+        trP = np.trace(P, axis1=2, axis2=3)                                    # (B, k)
+        nbar = (_bcross(S, Rdd_b) + np.einsum("bij,bj->bi", J, wd) + np.einsum("bki,bk->bi", M_we, Acc[:, 7:])
+                + _bcross(w, np.einsum("bij,bj->bi", J, w))
+                + 2.0 * (np.einsum("bk,bk->b", etad, trP)[:, None] * w - np.einsum("bk,bkij,bj->bi", etad, P, w)))
+        out[:, 3:7] = 2.0 * np.einsum("bji,bj->bi", G, nbar)
+        if self.n:
+            out[:, 7:] = (Rdd_b @ self.S_phi + np.einsum("bki,bi->bk", M_we, wd) + Acc[:, 7:] @ self.M_ee.T
+                          + np.einsum("bi,bkij,bj->bk", w, P, w) - np.einsum("bi,bi->b", w, w)[:, None] * trP
+                          + 2.0 * np.einsum("bi,lki,bl->bk", w, self.K_cross, etad)
+                          + self.omega2 * (eta + self.damping * etad))
+        return out
 
     def tangents(self, x, v, a):
-        """``K = d(residual)/dx``, ``C = d(residual)/dv`` by central differences (the terms are
-        smooth polynomials of the coordinates; steps 1e-6 of each coordinate's scale)."""
+        """``K = d(residual)/dx``, ``C = d(residual)/dv`` by central differences, all in one
+        batched evaluation (the terms are polynomials of the coordinates: quadratic in the
+        velocities, so the velocity differences are exact; steps 1e-6 of each coordinate's
+        scale for the positions)."""
         n = 7 + self.n
-        K, C = np.zeros((n, n)), np.zeros((n, n))
         scale = np.ones(n)
         scale[:3] = max(1e-3, float(np.abs(self.C0[0::3]).max()))
         scale[7:] = 1e-3 * np.sqrt(self.mass) * scale[0] if self.n else 1.0
-        for j in range(n):
-            h = 1e-6 * scale[j]
-            e = np.zeros(n)
-            e[j] = h
-            K[:, j] = (self.residual(x + e, v, a) - self.residual(x - e, v, a)) / (2 * h)
-            hv = 1e-6 * max(scale[j], np.abs(v[j]))
-            e[j] = hv
-            C[:, j] = (self.velocity_terms(x, v + e) - self.velocity_terms(x, v - e)) / (2 * hv)
+        h = 1e-6 * scale
+        hv = np.maximum(scale, np.abs(v))
+        E = np.eye(n)
+        X = np.concatenate([x + E * h[:, None], x - E * h[:, None], np.repeat(x[None], 2 * n, axis=0)])
+        V = np.concatenate([np.repeat(v[None], 2 * n, axis=0), v + E * hv[:, None], v - E * hv[:, None]])
+        Acc = np.concatenate([np.repeat(a[None], 2 * n, axis=0), np.zeros((2 * n, n))])
+        r = self.batch_residual(X, V, Acc)
+        K = ((r[:n] - r[n:2 * n]) / (2 * h[:, None])).T
+        C = ((r[2 * n:3 * n] - r[3 * n:]) / (2 * hv[:, None])).T
         return K, C
 
     # ------------------------------------------------------------------ diagnostics
@@ -209,15 +254,15 @@ class ModalBody:
         S, J, _, M_we = self._invariants(eta)
         w = 2.0 * G_matrix(p) @ v[3:7]
         Rd = v[:3]
-        L_rel = A @ (np.cross(S, A.T @ Rd) + J @ w + M_we @ v[7:])
-        return P, np.cross(x[:3], P) + L_rel
+        L_rel = A @ (_cross(S, A.T @ Rd) + J @ w + M_we @ v[7:])
+        return P, _cross(x[:3], P) + L_rel
 
     def gravity_force(self, x, g) -> np.ndarray:
         """Generalized gravity force ``(7 + n_m,)`` of the shell's material for ``g (3,)``."""
         A, G = rotation_matrix(x[3:7]), G_matrix(x[3:7])
         S = self.s0 + self.S_phi @ x[7:]
         gb = A.T @ g
-        return np.concatenate([self.mass * g, 2.0 * G.T @ np.cross(S, gb), self.S_phi.T @ gb])
+        return np.concatenate([self.mass * g, 2.0 * G.T @ _cross(S, gb), self.S_phi.T @ gb])
 
     def mass_moment(self, x):
         A = rotation_matrix(x[3:7])
