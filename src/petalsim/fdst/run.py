@@ -434,6 +434,9 @@ def summarize(ds) -> dict:
         out["wavefront_rms_peak"] = float(w[ok].max())
         out["wavefront_rms_final"] = float(w[ok][-1])
         out["strehl_final"] = float(np.asarray(ds["strehl"].values, float)[ok][-1])
+        for name in ("segment_piston", "segment_tip", "segment_tilt"):
+            if name in ds.data_vars:
+                out[f"{name}_peak"] = float(np.nanmax(np.abs(np.asarray(ds[name].values, float)[ok])))
     if "frequency" in ds.data_vars and ds.sizes.get("time_modes", 0):
         f = np.asarray(ds["frequency"].values, float)[-1]
         f = f[np.isfinite(f)]
@@ -473,6 +476,11 @@ def format_summary(ds) -> list[str]:
                      f"{wave(a['summary_wavefront_rms_peak'])}, final "
                      f"{wave(a['summary_wavefront_rms_final'])}; Strehl at the end "
                      f"{a['summary_strehl_final']:.3g}")
+        if "summary_segment_piston_peak" in a:
+            arcsec = np.degrees(1.0) * 3600.0
+            lines.append(f"petal co-phasing errors (peak): piston {wave(a['summary_segment_piston_peak'])}, "
+                         f"tip {a['summary_segment_tip_peak'] * arcsec:.4g} arcsec, "
+                         f"tilt {a['summary_segment_tilt_peak'] * arcsec:.4g} arcsec")
     if "summary_frequency_lowest" in a:
         lines.append(f"lowest elastic frequency {a['summary_frequency_lowest']:.4g} Hz "
                      f"(modes at t = {a['summary_modes_time']:.3g} s)")
