@@ -1,6 +1,6 @@
 """The hybrid coordinate method against the ANCF shell on the telescope.
 
-    python benchmarks/hcm.py [--preset all-petals] [--t-end 10] [--modes 12] [--json FILE]
+    python benchmarks/hcm.py [--preset all-petals] [--t-end 10] [--modes 12] [--only ancf|hcm] [--json FILE]
 
 Runs the preset twice through ``petalsim.fdst.run.run_scenario`` (no files): every petal as
 the nonlinear ANCF shell on the default mesh, and every petal as a hybrid-coordinate body
@@ -43,6 +43,7 @@ def main(argv=None):
     ap.add_argument("--preset", default="all-petals")
     ap.add_argument("--t-end", type=float, default=10.0)
     ap.add_argument("--modes", type=int, default=12)
+    ap.add_argument("--only", choices=("ancf", "hcm"), help="run one of the two")
     ap.add_argument("--json", metavar="FILE")
     a = ap.parse_args(argv)
     base = get_preset(a.preset).updated({"simulation": {"t_end": a.t_end}, "optics": {"enabled": False}})
@@ -50,13 +51,17 @@ def main(argv=None):
     hcm = base.updated({"petals": {n: {"method": "hcm"} for n in PETALS}, "hcm": {"n_modes": a.modes},
                         "mesh": {"petal_n_radial": 2 * m.petal_n_radial, "petal_n_circ": 2 * m.petal_n_circ,
                                  "petal_ratio": m.petal_ratio ** 0.5}})
-    out = {"preset": a.preset, "t_end": a.t_end, "n_modes": a.modes,
-           "ancf": peaks(base), "hcm": peaks(hcm)}
-    for k in ("ancf", "hcm"):
+    out = {"preset": a.preset, "t_end": a.t_end, "n_modes": a.modes}
+    for k, sc in (("ancf", base), ("hcm", hcm)):
+        if a.only in (None, k):
+            out[k] = peaks(sc)
+    for k in [k for k in ("ancf", "hcm") if k in out]:
         r = out[k]
         print(f"{k:5s} {r['status']}: {r['wall']:7.1f} s wall, {r['steps']} steps; peak Q0 "
               f"{r['q0'] * 1e6:.2f} um, JQ0 {r['jq0'] * 1e6:.3f} um, surface RMS {r['rms'] * 1e6:.3f} um")
-    print(f"speed-up {out['ancf']['wall'] / out['hcm']['wall']:.2f}x; Q0 {100 * (out['hcm']['q0'] / out['ancf']['q0'] - 1):+.2f}%")
+    if "ancf" in out and "hcm" in out:
+        print(f"speed-up {out['ancf']['wall'] / out['hcm']['wall']:.2f}x; "
+              f"Q0 {100 * (out['hcm']['q0'] / out['ancf']['q0'] - 1):+.2f}%")
     if a.json:
         with open(a.json, "w") as fh:
             json.dump(out, fh, indent=1)
