@@ -124,7 +124,8 @@ def test_flexible_swing_against_the_ancf_shell():
             s.attach(s.add_shell(el), frame, nodes)
         hinge = s.add_revolute(s.ground, frame, point=P[0], axis=P[1] - P[0])
         s.add_torsional_spring_damper(hinge, 1.7, 0.0, target_angle=0.5, release_time=0.005)
-        out = s.simulate(0.3, 1e-3, rho_inf=1.0, output_every=25, throw=True)
+        out = s.simulate(0.3, 1e-3, rho_inf=1.0, output_every=25, throw=True,
+                         newton=ps.NewtonOptions(factorization_cost=30.0))   # not load-dependent
         runs.append((out.joint_angle(hinge), out.outputs["energy"][1:]))
     (a0, e0), (a1, e1) = runs
     assert np.abs(a1 - a0).max() < 0.02 * np.abs(a0).max()

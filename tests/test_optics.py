@@ -204,3 +204,18 @@ def test_segment_piston_and_tip_of_displaced_petals(aperture):
         assert v["segment_tilt"][k] == pytest.approx(ck[2], rel=1e-6, abs=1e-9 * ang)
     assert 0.5 * 50e-9 < v["segment_piston"][2] < 50e-9       # the plane takes a share
     assert 0.5 * ang < v["segment_tip"][4] < ang
+
+
+def test_pupil_keeps_the_steps_between_segments():
+    """Two adjacent squares carrying 0 and 1: every pixel takes its own segment's value (one
+    triangulation over both would blend them near the common edge)."""
+    quads = np.array([[[-1, -1], [0, -1], [0, 1], [-1, 1]], [[0, -1], [1, -1], [1, 1], [0, 1]]], float)
+    rng = np.random.default_rng(4)
+    left = np.column_stack([rng.uniform(-0.95, -0.05, 300), rng.uniform(-0.95, 0.95, 300)])
+    right = left + [1.0, 0.0]
+    pts = np.vstack([left, right])
+    g = PupilGrid(1.0, 40, quads, pts, parts=[(np.array([0]), slice(0, 300)), (np.array([1]), slice(300, 600))])
+    img = g.image(np.r_[np.zeros(300), np.ones(300)])
+    X, _ = np.meshgrid(g.x, g.x)
+    assert g.mask.all()
+    assert np.all(img[X < 0] == 0.0) and np.allclose(img[X > 0], 1.0, rtol=0, atol=1e-12)

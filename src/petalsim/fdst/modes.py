@@ -123,7 +123,7 @@ def modes_at_opening(model, opening=None, count: int = 12) -> ModalState:
     problem = model.system.compile()
     q = configuration(model, problem, opening)
     for f in problem.releases:            # a petal out of its folded start is no longer held
-        f.hold.active = False
+        f.hold.active = bool(abs(f.joint.angle(q[f.gdofs]).val[0] - f.joint.initial_angle) < 1e-9)
     for f in problem.latches:
         f.lock.active = bool(abs(f.joint.angle(q[f.gdofs]).val[0] - f.latch_at) < 1e-9)
     t = 1e6                               # any spring release ramp is complete

@@ -59,8 +59,10 @@ class ApertureOptics:
         bounds = np.cumsum([0] + [len(p) for p in pts])
         self.segments = [slice(bounds[k], bounds[k + 1]) for k in range(1, len(pts))]
         self.segment_fits = [_plane_projector(self.xy[s], self.w[s]) for s in self.segments]
-        quads = np.vstack([mesh.nodes[mesh.quads][:, :, :2] for mesh in meshes])
-        self.grid = PupilGrid(self.radius, spec.pupil_samples, quads, self.xy)
+        quads = [mesh.nodes[mesh.quads][:, :, :2] for mesh in meshes]
+        q0 = np.cumsum([0] + [len(q) for q in quads])
+        parts = [(np.arange(q0[k], q0[k + 1]), slice(bounds[k], bounds[k + 1])) for k in range(len(quads))]
+        self.grid = PupilGrid(self.radius, spec.pupil_samples, np.vstack(quads), self.xy, parts)
 
     def errors(self, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Normal and axial surface errors ``(p,)`` [m] of current points ``y (p, 3)`` given in the

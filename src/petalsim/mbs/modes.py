@@ -85,8 +85,9 @@ def natural_modes(problem, q, count: int = 6, *, t: float = 0.0, v=None, a=None,
     """The lowest ``count`` modes of a compiled system (``system.compile()``) about the state
     ``(t, q, v, a, lam)`` (see the module docstring).
 
-    ``shift`` [rad^2/s^2] < 0: the shift-invert point (default ``-(2 pi 0.01 Hz)^2`` scaled
-    up when the matrices need it); ``dense``: force (True) or forbid (False) the dense solver
+    ``shift`` [rad^2/s^2] < 0: the shift-invert point (default ``-(2 pi 0.01 Hz)^2``: the
+    pencil is singular on rigid-body modes, ``K - shift M`` is not; the factorization is
+    equilibrated, see :mod:`petalsim.solvers.linalg`); ``dense``: force (True) or forbid (False) the dense solver
     (default: dense below :data:`DENSE_LIMIT` unknowns)."""
     K, M, G = linearized_matrices(problem, t, q, v, a, lam)
     n, m = K.shape[0], G.shape[0]

@@ -65,20 +65,43 @@ def points_in_quads(px: np.ndarray, py: np.ndarray, quads: np.ndarray) -> np.nda
 
 class PupilGrid:
     """An ``n x n`` grid of pixel centres over the square ``[-radius, radius]^2`` [m], the
-    aperture ``mask (n, n)`` (pixel centres inside one of the plan-view quadrilaterals
-    ``quads (q, 4, 2)``) and the linear interpolation from scattered samples at ``points (p, 2)``
-    to the pixels inside: ``W (n_inside, p)``, barycentric on the samples' Delaunay triangles,
-    the nearest sample for a pixel outside their hull (a rim pixel beyond the outermost
-    quadrature points)."""
+    aperture ``mask (n, n)`` and the linear interpolation from scattered samples to the pixels
+    inside: ``W (n_inside, p)``.
 
-    def __init__(self, radius: float, n: int, quads: np.ndarray, points: np.ndarray):
+    ``quads``: the plan-view quadrilaterals ``(q, 4, 2)`` of the surface, ``points (p, 2)`` the
+    samples. With ``parts`` (a list of ``(quad indices, sample slice)``, one per segment of a
+    segmented mirror) each pixel belongs to the segment whose quadrilateral contains it and is
+    interpolated from that segment's samples only (barycentric on their Delaunay triangles, the
+    nearest of them for a pixel beyond their hull), so that the steps between segments stay
+    steps; without, the surface is one segment."""
+
+    def __init__(self, radius: float, n: int, quads: np.ndarray, points: np.ndarray, parts=None):
         self.radius, self.n = float(radius), int(n)
         self.pixel = 2.0 * self.radius / self.n
         self.x = -self.radius + self.pixel * (np.arange(self.n) + 0.5)
         X, Y = np.meshgrid(self.x, self.x)            # [row = y, column = x]
-        self.mask = points_in_quads(X, Y, np.asarray(quads, float))
-        targets = np.column_stack([X[self.mask], Y[self.mask]])
-        self.W = self._interpolation(np.asarray(points, float), targets)
+        quads = np.asarray(quads, float)
+        points = np.asarray(points, float)
+        if parts is None:
+            parts = [(np.arange(len(quads)), slice(0, len(points)))]
+        owner = np.full(X.shape, -1)
+        for k, (qi, _) in enumerate(parts):
+            hit = points_in_quads(X, Y, quads[qi]) & (owner < 0)
+            owner[hit] = k
+        self.mask = owner >= 0
+        inside = np.flatnonzero(self.mask.ravel())
+        targets = np.column_stack([X.ravel()[inside], Y.ravel()[inside]])
+        rows, cols, vals = [], [], []
+        for k, (_, sl) in enumerate(parts):
+            sel = np.flatnonzero(owner.ravel()[inside] == k)
+            if not sel.size:
+                continue
+            W = self._interpolation(points[sl], targets[sel]).tocoo()
+            rows.append(sel[W.row])
+            cols.append(sl.start + W.col)
+            vals.append(W.data)
+        self.W = sp.csr_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
+                               shape=(len(targets), len(points)))
 
     @staticmethod
     def _interpolation(points, targets) -> sp.csr_matrix:
