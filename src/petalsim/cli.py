@@ -83,10 +83,8 @@ def _cmd_schema(args) -> int:
     return 0
 
 
-def _load_scenario_for_run(args):
-    """Validate everything the run needs; raises InputError (one line) before anything is written."""
-    from .fdst.run import resolve_scenario
-
+def _scenario_arg(args):
+    """The scenario of a SCENARIO.toml argument or ``--preset NAME`` (exactly one of them)."""
     if args.scenario and args.preset:
         raise InputError(f"give either a scenario file or --preset, not both "
                          f"(got {args.scenario!r} and --preset {args.preset!r})")
@@ -94,13 +92,19 @@ def _load_scenario_for_run(args):
         raise InputError("give a scenario file or --preset NAME (petalsim presets lists them)")
     if args.scenario:
         from .fdst.scenario import load_scenario
-        sc = load_scenario(args.scenario)
-    else:
-        from .fdst.presets import get_preset
-        try:
-            sc = get_preset(args.preset)
-        except InputError as exc:                      # the CLI names its own option
-            raise InputError(f"--{exc}") from None
+        return load_scenario(args.scenario)
+    from .fdst.presets import get_preset
+    try:
+        return get_preset(args.preset)
+    except InputError as exc:                          # the CLI names its own option
+        raise InputError(f"--{exc}") from None
+
+
+def _load_scenario_for_run(args):
+    """Validate everything the run needs; raises InputError (one line) before anything is written."""
+    from .fdst.run import resolve_scenario
+
+    sc = _scenario_arg(args)
     if args.t_end is not None:
         try:
             sc = resolve_scenario(sc, args.t_end)
@@ -217,19 +221,7 @@ def _cmd_modes(args) -> int:
     from .fdst.modes import format_modes, modes
     from .units import deg_to_rad
 
-    if args.scenario and args.preset:
-        raise InputError("give either a scenario file or --preset, not both")
-    if not args.scenario and not args.preset:
-        raise InputError("give a scenario file or --preset NAME (petalsim presets lists them)")
-    if args.preset:
-        from .fdst.presets import get_preset
-        try:
-            sc = get_preset(args.preset)
-        except InputError as exc:
-            raise InputError(f"--{exc}") from None
-    else:
-        from .fdst.scenario import load_scenario
-        sc = load_scenario(args.scenario)
+    sc = _scenario_arg(args)
     if args.out is not None:
         out = Path(args.out)
         if out.exists() and not out.is_dir() or not out.exists() and not out.parent.is_dir():

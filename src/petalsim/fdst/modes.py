@@ -49,10 +49,11 @@ class ModalState:
 class ModalAnalysis:
     """Modes of an :class:`~petalsim.fdst.model.FdstModel` about given states."""
 
-    def __init__(self, model, problem):
+    def __init__(self, model, problem, observer=None):
         from .observer import FdstObserver
         self.model, self.problem = model, problem
-        self.obs = FdstObserver(model)              # the sub-mirrors' (equivalent) ANCF coordinates
+        # the sub-mirrors' (equivalent) ANCF coordinates: a run's own observer, or a new one
+        self.obs = FdstObserver(model) if observer is None else observer
 
     def _sub_mirror(self, i, q, shapes):
         """Node positions ``(n_nodes, 3)``, nodal mode shapes ``(n_nodes, 3, k)`` and kinetic
@@ -63,8 +64,8 @@ class ModalAnalysis:
             phi = shapes[sl]
             energy = np.einsum("ik,ik->k", phi, self._mass[sl, sl] @ phi)
             return q[sl].reshape(-1, 3, 3)[:, 0], phi.reshape(-1, 3, 3, phi.shape[1])[:, 0], energy
-        b, fsl = obs.modal[i]
-        g = np.r_[np.arange(fsl.start, fsl.stop), np.arange(sl.start, sl.stop)]
+        b = obs.modal[i][0]
+        g = b.gdofs
         phi = shapes[g]
         energy = np.einsum("ik,ik->k", phi, b.mass_matrix(q[g]) @ phi)
         # equivalent ANCF shapes: central differences of the map to ANCF coordinates
@@ -179,16 +180,10 @@ def modes(scenario, *, at_angle: float | None = None, deployed: bool = False, co
     if folder is not None:
         ds.to_netcdf(folder / "modes.nc", engine="h5netcdf")
         from ..io.vtk import write_modes
-        quads = np.vstack([mesh.quads + off for mesh, off in
-                           zip(_meshes(model), np.cumsum([0] + [m.n_nodes for m in _meshes(model)])[:-1])])
-        ids = np.concatenate([np.full(mesh.n_elements, i) for i, mesh in enumerate(_meshes(model))])
+        from .observer import mesh_cells, submirror_meshes
+        quads, ids = mesh_cells(submirror_meshes(model.geometry))
         write_modes(folder / "modes.vtu", st.points, quads, ids, st.node_shapes, st.frequency)
     return ds
-
-
-def _meshes(model):
-    geo = model.geometry
-    return [geo.center_mesh] + [geo.petal_mesh(k) for k in range(8)]
 
 
 def format_modes(ds, top: int = 3) -> list[str]:

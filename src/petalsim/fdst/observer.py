@@ -12,6 +12,20 @@ from .model import FdstModel
 from .optics import ApertureOptics
 
 
+def submirror_meshes(geometry) -> list:
+    """The deployed meshes of C, A1..A8."""
+    return [geometry.center_mesh] + [geometry.petal_mesh(k) for k in range(8)]
+
+
+def mesh_cells(meshes):
+    """The sub-mirrors' quads stacked over one node numbering ``(n_q, 4)`` and the sub-mirror id
+    of each ``(n_q,)`` (0 = C, 1..8 = A1..A8)."""
+    offsets = np.cumsum([0] + [mesh.n_nodes for mesh in meshes])
+    quads = np.vstack([mesh.quads + off for mesh, off in zip(meshes, offsets[:-1])])
+    ids = np.concatenate([np.full(mesh.n_elements, i) for i, mesh in enumerate(meshes)])
+    return quads, ids
+
+
 class FdstObserver:
     """Computes the metrics of one state of an :class:`FdstModel` (definitions in
     :mod:`petalsim.fdst.metrics`): each body's deformation against its own rigid frame (a petal's
@@ -36,7 +50,7 @@ class FdstObserver:
                              if h.name.startswith("bracket_")]
         geo = model.geometry
         self.focal_length = geo.focal_length
-        self.meshes = [geo.center_mesh] + [geo.petal_mesh(k) for k in range(8)]
+        self.meshes = submirror_meshes(geo)
         els = [model.elements[n] for n in SUBMIRRORS]
         self.rules = [el.surface_rule(4) for el in els]
         self.q0_nodes = [geo.q0_node(k) for k in range(8)]
@@ -46,7 +60,6 @@ class FdstObserver:
                             for k in range(8)]
         self.rim = [mesh.node_sets["rim"] for mesh in self.meshes[1:]]
         self.mass_h = [el.scalar_mass_matrix for el in els]
-        self.offsets = np.cumsum([0] + [mesh.n_nodes for mesh in self.meshes])
         self.initial = None
         self.optics_spec = model.scenario.optics
         self._optics = None
@@ -97,9 +110,7 @@ class FdstObserver:
         return out
 
     def mesh_cells(self):
-        quads = np.vstack([mesh.quads + off for mesh, off in zip(self.meshes, self.offsets[:-1])])
-        ids = np.concatenate([np.full(mesh.n_elements, i) for i, mesh in enumerate(self.meshes)])
-        return quads, ids
+        return mesh_cells(self.meshes)
 
     def _start(self, q):
         self.initial = {"pos": [self._nodes(q, i)[:, 0, :].copy() for i in range(9)],
@@ -184,9 +195,8 @@ class FdstObserver:
         total = np.zeros(3)
         for i, Mh in enumerate(self.mass_h):
             if i in self.modal:               # the inertial force's translation rows
-                b, fsl = self.modal[i]
-                g = np.r_[np.arange(fsl.start, fsl.stop), np.arange(self.slices[i].start, self.slices[i].stop)]
-                total += (b.mass_matrix(q[g]) @ acc[g] + b.velocity_terms(q[g], v[g]))[:3]
+                g = self.modal[i][0].gdofs
+                total += self.modal[i][0].residual(q[g], v[g], acc[g])[:3]
                 continue
             A = acc[self.slices[i]].reshape(-1, 3)
             total += (Mh @ A)[0::3].sum(axis=0)     # position-coefficient rows (partition of unity)

@@ -87,7 +87,7 @@ def run_scenario(scenario, *, on_output=None, should_stop=None, newton: NewtonOp
     last = {}
     map_times = sorted(scenario.optics.map_times)
     last_deployed = [None]
-    modal = _ModesSchedule(model, problem, scenario.modes)
+    modal = _ModesSchedule(model, problem, scenario.modes, obs)
 
     def hook(st, info):
         outputs = problem.output(st.t, st.q, st.v, st.acc, st.lam)
@@ -132,7 +132,7 @@ class _ModesSchedule:
     reaches each of ``modes.at_angles``; a failed analysis is logged and gives NaN frequencies,
     the run goes on."""
 
-    def __init__(self, model, problem, spec):
+    def __init__(self, model, problem, spec, observer=None):
         self.every, self.count = float(spec.every), int(spec.count)
         self.next = 0.0 if self.every > 0 else np.inf
         self.angles = sorted(spec.at_angles)
@@ -142,7 +142,7 @@ class _ModesSchedule:
         self.analysis = None
         if self.every > 0 or self.angles:
             from .modes import ModalAnalysis
-            self.analysis = ModalAnalysis(model, problem)
+            self.analysis = ModalAnalysis(model, problem, observer)
 
     def _due(self, t, opening) -> bool:
         due = False
@@ -383,7 +383,8 @@ class _Extras:
 
     def _write_maps(self):
         n = self.maps[0][1].shape[0]
-        x = self.radius * ((np.arange(n) + 0.5) * 2.0 / n - 1.0)    # PupilGrid's pixel centres
+        from ..optics import PupilGrid
+        x = PupilGrid.centres(self.radius, n)
         self.writer.set_static(
             "surface_error_map", ("map_time", "pupil_y", "pupil_x"), np.stack([m for _, m in self.maps]),
             "m", "surface error normal to the ideal paraboloid on the pupil grid (NaN outside the aperture)",

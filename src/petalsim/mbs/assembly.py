@@ -47,8 +47,6 @@ class Assembly:
         self.group = RigidGroup(rigid) if rigid else None
         self.shells = [ShellBlock(b, self.g) for b in system._bodies if b.kind == "shell"]
         self.modal = [b for b in system._bodies if b.kind == "modal"]
-        for b in self.modal:
-            b.gdofs = np.concatenate([b.frame.dofs(), b.offset + np.arange(b.n)]).astype(np.int64)
         self.forces = list(system._forces)
         cons = ([Normalization(self.group)] if self.group is not None else []) + list(system._constraints)
         for f in self.forces:
@@ -328,14 +326,7 @@ class Assembly:
             g = b.gdofs
             B = c_m * b.mass_matrix(q[g])
             if not first_only:
-                Kt, Ct = b.tangents(q[g], v[g], a[g])
-                if np.any(self.g):
-                    e = np.eye(len(g))
-                    h = 1e-7
-                    Kg = np.column_stack([(b.gravity_force(q[g] + h * e[j], self.g)
-                                           - b.gravity_force(q[g] - h * e[j], self.g)) / (2 * h)
-                                          for j in range(len(g))])
-                    Kt = Kt - Kg
+                Kt, Ct = b.tangents(q[g], v[g], a[g], self.g)
                 B = B + c_k * Kt + c_c * Ct
             vals.append(B.ravel())
         diag = np.zeros(self.m)

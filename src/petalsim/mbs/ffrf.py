@@ -108,7 +108,6 @@ class ModalBody:
         self.frequencies = np.sqrt(self.omega2) / (2 * np.pi)
         self.Phi = Phi
         Ms = sp.csr_matrix(element.scalar_mass_matrix)
-        self.Ms = Ms
         self.mass = float(t @ (Ms @ t))
         MsC0 = Ms @ self.C0                                 # (n_c, 3)
         MsPhi = np.stack([Ms @ P for P in Phi]) if self.n else np.zeros((0, n_c, 3))
@@ -133,21 +132,28 @@ class ModalBody:
         c[0::3] += x_frame[:3]
         return c.ravel()
 
+    @property
+    def gdofs(self) -> np.ndarray:
+        """Global coordinates of the body's equations: the frame's (R, p), then eta."""
+        return np.r_[self.frame.offset + np.arange(7), self.offset + np.arange(self.n)].astype(np.int64)
+
     def _invariants(self, eta):
-        S = self.s0 + self.S_phi @ eta
-        U = self.U0 + np.einsum("k,kij->ij", eta, self.B + np.swapaxes(self.B, 1, 2)) \
-            + np.einsum("k,l,klij->ij", eta, eta, self.X)
-        J = np.trace(U) * np.eye(3) - U
-        P = np.swapaxes(self.B, 1, 2) + np.einsum("l,klij->kij", eta, self.X)    # P_k = Phi_k^T M_s C
-        M_we = _axial(np.swapaxes(P, 1, 2)).T                                    # (3, n_m)
-        return S, J, P, M_we
+        """``S (B, 3)``, ``J (B, 3, 3)``, ``P (B, k, 3, 3)``, ``M_we (B, k, 3)`` at modal
+        coordinates ``eta (B, k)`` (see the module docstring)."""
+        S = self.s0 + eta @ self.S_phi.T
+        U = (self.U0 + np.einsum("bk,kij->bij", eta, self.B + np.swapaxes(self.B, 1, 2))
+             + np.einsum("bk,bl,klij->bij", eta, eta, self.X))
+        J = np.trace(U, axis1=1, axis2=2)[:, None, None] * np.eye(3) - U
+        P = np.swapaxes(self.B, 1, 2)[None] + np.einsum("bl,klij->bkij", eta, self.X)   # Phi_k^T M_s C
+        return S, J, P, _axial(np.swapaxes(P, 2, 3))
 
     def mass_matrix(self, x):
         """``M (7 + n_m, 7 + n_m)`` over (R, p, eta) of the shell's material (the frame body's own
         mass is the frame's)."""
         p, eta = x[3:7], x[7:]
         A, G = rotation_matrix(p), G_matrix(p)
-        S, J, _, M_we = self._invariants(eta)
+        S, J, _, M_we = (a[0] for a in self._invariants(eta[None]))
+        M_we = M_we.T                                   # (3, k)
         T = 2.0 * G                                     # w = T p'
         n = 7 + self.n
         M = np.zeros((n, n))
@@ -162,26 +168,6 @@ class ModalBody:
         M[7:, 3:7] = M[3:7, 7:].T
         return M
 
-    def velocity_terms(self, x, v) -> np.ndarray:
-        """Quadratic-velocity inertial terms, elastic and damping forces ``(7 + n_m,)``."""
-        p, eta = x[3:7], x[7:]
-        pd, etad = v[3:7], v[7:]
-        A, G = rotation_matrix(p), G_matrix(p)
-        S, J, P, _ = self._invariants(eta)
-        w = 2.0 * G @ pd
-        out = np.zeros(7 + self.n)
-        out[:3] = A @ (_cross(w, _cross(w, S)) + 2.0 * _cross(w, self.S_phi @ etad))
-        trP = np.trace(P, axis1=1, axis2=2) if self.n else np.zeros(0)
-        nbar = _cross(w, J @ w)
-        if self.n:
-            nbar = nbar + 2.0 * (np.einsum("k,k->", etad, trP) * w - np.einsum("k,kij,j->i", etad, P, w))
-        out[3:7] = 2.0 * G.T @ nbar
-        if self.n:
-            out[7:] = (np.einsum("i,kij,j->k", w, P, w) - (w @ w) * trP
-                       + 2.0 * np.einsum("i,lki,l->k", w, self.K_cross, etad)
-                       + self.omega2 * (eta + self.damping * etad))
-        return out
-
     def residual(self, x, v, a) -> np.ndarray:
         return self.batch_residual(x[None], v[None], a[None])[0]
 
@@ -190,13 +176,7 @@ class ModalBody:
         ``X, V, Acc (B, 7 + n_m)`` -> ``(B, 7 + n_m)`` (the tangents' differences in one call)."""
         p, eta, pd, etad = X[:, 3:7], X[:, 7:], V[:, 3:7], V[:, 7:]
         A, G = rotation_matrix(p), G_matrix(p)
-        S = self.s0 + eta @ self.S_phi.T                                       # (B, 3)
-        Bs = self.B + np.swapaxes(self.B, 1, 2)
-        U = (self.U0 + np.einsum("bk,kij->bij", eta, Bs)
-             + np.einsum("bk,bl,klij->bij", eta, eta, self.X))
-        J = np.trace(U, axis1=1, axis2=2)[:, None, None] * np.eye(3) - U
-        P = np.swapaxes(self.B, 1, 2)[None] + np.einsum("bl,klij->bkij", eta, self.X)   # (B, k, 3, 3)
-        M_we = _axial(np.swapaxes(P, 2, 3))                                    # (B, k, 3)
+        S, J, P, M_we = self._invariants(eta)
         w = 2.0 * np.einsum("bij,bj->bi", G, pd)
         wd = 2.0 * np.einsum("bij,bj->bi", G, Acc[:, 3:7])
         Rdd_b = np.einsum("bji,bj->bi", A, Acc[:, :3])                         # A^T R''
@@ -217,11 +197,11 @@ class ModalBody:
                           + self.omega2 * (eta + self.damping * etad))
         return out
 
-    def tangents(self, x, v, a):
-        """``K = d(residual)/dx``, ``C = d(residual)/dv`` by central differences, all in one
-        batched evaluation (the terms are polynomials of the coordinates: quadratic in the
-        velocities, so the velocity differences are exact; steps 1e-6 of each coordinate's
-        scale for the positions)."""
+    def tangents(self, x, v, a, g=None):
+        """``K = d(residual - gravity force)/dx``, ``C = d(residual)/dv`` by central differences,
+        all in one batched evaluation (the terms are polynomials of the coordinates: quadratic in
+        the velocities, so the velocity differences are exact; steps 1e-6 of each coordinate's
+        scale for the positions); ``g (3,)`` the gravity, if any."""
         n = 7 + self.n
         scale = np.ones(n)
         scale[:3] = max(1e-3, float(np.abs(self.C0[0::3]).max()))
@@ -233,6 +213,8 @@ class ModalBody:
         V = np.concatenate([np.repeat(v[None], 2 * n, axis=0), v + E * hv[:, None], v - E * hv[:, None]])
         Acc = np.concatenate([np.repeat(a[None], 2 * n, axis=0), np.zeros((2 * n, n))])
         r = self.batch_residual(X, V, Acc)
+        if g is not None and np.any(g):
+            r[:2 * n] -= self.batch_gravity(X[:2 * n], g)
         K = ((r[:n] - r[n:2 * n]) / (2 * h[:, None])).T
         C = ((r[2 * n:3 * n] - r[3 * n:]) / (2 * hv[:, None])).T
         return K, C
@@ -251,18 +233,23 @@ class ModalBody:
         P = M[:3] @ v
         p, eta = x[3:7], x[7:]
         A = rotation_matrix(p)
-        S, J, _, M_we = self._invariants(eta)
+        S, J, _, M_we = (a[0] for a in self._invariants(eta[None]))
         w = 2.0 * G_matrix(p) @ v[3:7]
         Rd = v[:3]
-        L_rel = A @ (_cross(S, A.T @ Rd) + J @ w + M_we @ v[7:])
+        L_rel = A @ (_cross(S, A.T @ Rd) + J @ w + v[7:] @ M_we)
         return P, _cross(x[:3], P) + L_rel
 
     def gravity_force(self, x, g) -> np.ndarray:
         """Generalized gravity force ``(7 + n_m,)`` of the shell's material for ``g (3,)``."""
-        A, G = rotation_matrix(x[3:7]), G_matrix(x[3:7])
-        S = self.s0 + self.S_phi @ x[7:]
-        gb = A.T @ g
-        return np.concatenate([self.mass * g, 2.0 * G.T @ _cross(S, gb), self.S_phi.T @ gb])
+        return self.batch_gravity(x[None], g)[0]
+
+    def batch_gravity(self, X, g) -> np.ndarray:
+        """:meth:`gravity_force` at ``B`` states ``X (B, 7 + n_m)``."""
+        A, G = rotation_matrix(X[:, 3:7]), G_matrix(X[:, 3:7])
+        S = self.s0 + X[:, 7:] @ self.S_phi.T
+        gb = np.einsum("bji,j->bi", A, np.asarray(g, float))
+        return np.concatenate([np.broadcast_to(self.mass * np.asarray(g, float), (len(X), 3)),
+                               2.0 * np.einsum("bji,bj->bi", G, _bcross(S, gb)), gb @ self.S_phi], axis=1)
 
     def mass_moment(self, x):
         A = rotation_matrix(x[3:7])

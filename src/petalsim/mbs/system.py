@@ -201,15 +201,7 @@ class System:
             raise InputError("frame: expected a rigid body (the reference frame)")
         if not isinstance(n_modes, (int, np.integer)) or isinstance(n_modes, bool) or n_modes < 0:
             raise InputError(f"n_modes: must be a whole number >= 0, got {n_modes!r}")
-        nodes = interface
-        if isinstance(nodes, str):
-            sets = getattr(element_set.mesh, "node_sets", {})
-            if nodes not in sets:
-                raise InputError(f"interface: no node set {nodes!r} in the mesh (have {sorted(sets)})")
-            nodes = sets[nodes]
-        nodes = np.unique(np.asarray(nodes, dtype=np.int64).ravel())
-        if nodes.size == 0 or nodes.min() < 0 or nodes.max() >= element_set.mesh.n_nodes:
-            raise InputError(f"interface: node indices must lie in 0..{element_set.mesh.n_nodes - 1}")
+        nodes = self._node_list(element_set.mesh, interface, "interface", "the mesh")
         ref = (fb.q0() if frame_reference is None else
                frame_pose(_vec3("frame_reference[0]", frame_reference[0]), frame_reference[1]))
         d = float(damping)
@@ -366,17 +358,20 @@ class System:
         return self._add_force(BodyTorque(self._name(name, "torque", self._forces), bd, torque_fn, rb))
 
     # ------------------------------------------------------------------ constraints
-    def _node_list(self, bd, nodes, name):
+    @staticmethod
+    def _node_list(mesh, nodes, name, where):
+        """Sorted unique node indices of ``mesh`` from indices or a node-set name (None: all);
+        ``where`` names the mesh's owner in the error."""
         if nodes is None:
-            return np.arange(bd.n_nodes)
+            return np.arange(mesh.n_nodes)
         if isinstance(nodes, str):
-            sets = getattr(bd.mesh, "node_sets", {})
+            sets = getattr(mesh, "node_sets", {})
             if nodes not in sets:
-                raise InputError(f"{name}: no node set {nodes!r} in shell {bd.name!r} (have {sorted(sets)})")
+                raise InputError(f"{name}: no node set {nodes!r} in {where} (have {sorted(sets)})")
             nodes = sets[nodes]
         arr = np.unique(np.asarray(nodes, dtype=np.int64).ravel())
-        if arr.size == 0 or arr.min() < 0 or arr.max() >= bd.n_nodes:
-            raise InputError(f"{name}: node indices must lie in 0..{bd.n_nodes - 1}")
+        if arr.size == 0 or arr.min() < 0 or arr.max() >= mesh.n_nodes:
+            raise InputError(f"{name}: node indices must lie in 0..{mesh.n_nodes - 1}")
         return arr
 
     def fix(self, body, nodes=None, dofs="all", name=None) -> ConstraintHandle:
@@ -393,7 +388,7 @@ class System:
             if nodes is not None:
                 raise InputError("nodes: only for shell bodies")
             return self._add_constraint(FixRigid(nm, bd), "fix")
-        nd = self._node_list(bd, nodes, "nodes")
+        nd = self._node_list(bd.mesh, nodes, "nodes", f"shell {bd.name!r}")
         if dofs == "all":
             loc = (9 * nd[:, None] + np.arange(9)).ravel()
             lr = np.tile([True] * 3 + [False] * 6, nd.size)
@@ -416,7 +411,7 @@ class System:
             return self.fix(shell, nodes=nodes, dofs="all", name=name)
         if bd.kind != "rigid":
             raise InputError("body: expected a rigid body or the ground")
-        nd = self._node_list(sh, nodes, "nodes")
+        nd = self._node_list(sh.mesh, nodes, "nodes", f"shell {sh.name!r}")
         return self._add_constraint(Attachment(self._name(name, "attach", self._chandles), sh, nd, bd),
                                     "attachment")
 

@@ -78,7 +78,7 @@ class PupilGrid:
     def __init__(self, radius: float, n: int, quads: np.ndarray, points: np.ndarray, parts=None):
         self.radius, self.n = float(radius), int(n)
         self.pixel = 2.0 * self.radius / self.n
-        self.x = -self.radius + self.pixel * (np.arange(self.n) + 0.5)
+        self.x = self.centres(self.radius, self.n)
         X, Y = np.meshgrid(self.x, self.x)            # [row = y, column = x]
         quads = np.asarray(quads, float)
         points = np.asarray(points, float)
@@ -102,6 +102,11 @@ class PupilGrid:
             vals.append(W.data)
         self.W = sp.csr_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
                                shape=(len(targets), len(points)))
+
+    @staticmethod
+    def centres(radius: float, n: int) -> np.ndarray:
+        """Pixel-centre coordinates ``(n,)`` [m] along x (and y) of an ``n``-pixel grid."""
+        return float(radius) * ((np.arange(int(n)) + 0.5) * 2.0 / int(n) - 1.0)
 
     @staticmethod
     def _interpolation(points, targets) -> sp.csr_matrix:
