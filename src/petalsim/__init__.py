@@ -24,3 +24,4 @@ from .fdst.modes import modes
 from .io.netcdf import open_results
 from .plots import plot
 from .sweep import sweep
+from .report import paper

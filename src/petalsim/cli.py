@@ -8,6 +8,9 @@
                                       DIR/plots/*.png, DIR/vtu/mirror.pvd; prints a summary
     petalsim sweep SWEEP.toml --out DIR [--scheduler tcp://HOST:PORT] [--workers N] [--force]
                                       a parameter sweep on Dask: DIR/sweep.nc, DIR/plots/
+    petalsim paper --out DIR [--quick] [--force]
+                                      every paper simulation run and reported: DIR/report.html
+                                      (self-contained), DIR/report.md + figures/, DIR/paper.json
     petalsim --version | -v/--log-level LEVEL   (python -m petalsim works the same)
 
 Exit codes: 0 done, 1 the simulation failed, 2 bad input (one line on stderr, nothing written),
@@ -260,6 +263,13 @@ def _cmd_sweep(args) -> int:
     return 0 if a["n_failed"] == 0 else 1
 
 
+def _cmd_paper(args) -> int:
+    from .report import paper
+
+    res = paper(args.out, quick=args.quick, force=args.force, progress=lambda m: print(m, flush=True))
+    return 0 if not res["failed"] else 1
+
+
 def build_parser() -> argparse.ArgumentParser:
     from . import __version__
     p = argparse.ArgumentParser(prog="petalsim", description="Deployment dynamics of flexible "
@@ -320,6 +330,16 @@ def build_parser() -> argparse.ArgumentParser:
     sw.add_argument("--workers", type=int, metavar="N", help="local cluster: worker processes (default: cores)")
     sw.add_argument("--force", action="store_true", help="recompute the points already done")
     sw.set_defaults(func=_cmd_sweep)
+    pa = sub.add_parser("paper", help="run every simulation of the paper and write the report",
+                        description="Run the paper's presets (method comparison with three methods, "
+                        "elastic hinge and servo, three deployment strategies), draw its Figs. 10-23, "
+                        "compare its statements with petalsim's numbers and write DIR/report.html "
+                        "and DIR/report.md. Completed runs in DIR/runs are reused.")
+    pa.add_argument("--out", "-o", metavar="DIR", required=True, help="report folder (created; reused to resume)")
+    pa.add_argument("--quick", action="store_true",
+                    help="every run 0.3 s on a coarse mesh: a smoke test of the pipeline (minutes)")
+    pa.add_argument("--force", action="store_true", help="rerun every simulation (and write into a non-empty DIR)")
+    pa.set_defaults(func=_cmd_paper)
     return p
 
 

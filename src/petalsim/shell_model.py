@@ -162,6 +162,14 @@ class ShellModel:
         """Dead distributed load ``traction (3,)`` [N/m^2] over the whole (reference) surface."""
         self._load += self.element.surface_load(traction)
 
+    def add_load_vector(self, load) -> None:
+        """A consistent load vector ``(n_dof,)`` [N, N m] on the nodal coordinates (e.g. the
+        inertial load ``-M a`` of a prescribed acceleration field), scaled by the load factor."""
+        f = np.asarray(load, dtype=float)
+        if f.shape != (self.n_dof,) or not np.all(np.isfinite(f)):
+            raise InputError(f"load: must be a finite vector of length {self.n_dof}, got shape {f.shape}")
+        self._load += f
+
     @property
     def load_vector(self) -> np.ndarray:
         """Reference load vector (load factor 1), shape (n_dof,)."""

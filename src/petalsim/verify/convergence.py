@@ -258,26 +258,40 @@ class StepRow:
         return d
 
 
-def format_table(rows: list) -> str:
-    """A Markdown table: values at each level, order, estimate, default error and change (and,
-    for the half-step rows, the two values and their difference)."""
-    lines = ["| study | quantity | default | 2x finer | 4x finer | order | Richardson | default vs estimate | default vs 2x |",
-             "| --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
-    steps = [r for r in rows if isinstance(r, StepRow)]
-    for r in (r for r in rows if not isinstance(r, StepRow)):
+MESH_HEADER = ("study", "quantity", "default", "2x finer", "4x finer", "order", "Richardson",
+               "default vs estimate", "default vs 2x")
+STEP_HEADER = ("study", "quantity", "default mesh, preset step", "half the step", "change")
+
+
+def table_cells(rows: list) -> tuple[list, list]:
+    """The cells (strings, display units) of the mesh rows (:data:`MESH_HEADER`) and of the
+    half-step rows (:data:`STEP_HEADER`) of ``rows``."""
+    mesh, step = [], []
+    for r in rows:
+        if isinstance(r, StepRow):
+            scale, unit = _display(r.unit, abs(r.value))
+            step.append([r.study, f"{r.quantity} [{unit}]", f"{r.value * scale:.4g}",
+                         f"{r.value_half_step * scale:.4g}", f"{100 * r.change_at_half_step:.2f}%"])
+            continue
         scale, unit = _display(r.unit, max(abs(v) for v in r.values))
         vals = [f"{v * scale:.4g}" for v in r.values] + ["-"] * (3 - len(r.values))
         order = "-" if not math.isfinite(r.order) else f"{r.order:.2f}"
-        lines.append(f"| {r.study} | {r.quantity} [{unit}] | " + " | ".join(vals)
-                     + f" | {order} | {r.estimate * scale:.4g} | {100 * r.default_error:.2f}% | "
-                     f"{100 * r.change_to_twice_finer:.2f}% |")
-    if steps:
-        lines += ["", "| study | quantity | default mesh, preset step | half the step | change |",
-                  "| --- | --- | --- | --- | --- |"]
-        for r in steps:
-            scale, unit = _display(r.unit, abs(r.value))
-            lines.append(f"| {r.study} | {r.quantity} [{unit}] | {r.value * scale:.4g} | "
-                         f"{r.value_half_step * scale:.4g} | {100 * r.change_at_half_step:.2f}% |")
+        mesh.append([r.study, f"{r.quantity} [{unit}]", *vals, order, f"{r.estimate * scale:.4g}",
+                     f"{100 * r.default_error:.2f}%", f"{100 * r.change_to_twice_finer:.2f}%"])
+    return mesh, step
+
+
+def format_table(rows: list) -> str:
+    """A Markdown table: values at each level, order, estimate, default error and change (and,
+    for the half-step rows, the two values and their difference)."""
+    mesh, step = table_cells(rows)
+
+    def md(header, cells):
+        return ["| " + " | ".join(header) + " |", "| " + " | ".join("---" for _ in header) + " |"] + \
+            ["| " + " | ".join(c) + " |" for c in cells]
+    lines = md(MESH_HEADER, mesh)
+    if step:
+        lines += [""] + md(STEP_HEADER, step)
     return "\n".join(lines)
 
 
