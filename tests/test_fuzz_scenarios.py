@@ -161,6 +161,8 @@ SPEC = {
     "simulation.t_end": F("float", "s", 10.0, **POS),
     "simulation.dt": F("float", "s", 1e-3, **POS),
     "simulation.rho_inf": F("float", "1", 0.9, lo=0.0, hi=1.0),
+    "simulation.step_control": F("choice", default="fixed", choices=("fixed", "adaptive")),
+    "simulation.tolerance": F("float", "1", 1e-6, **POS),
     "output.every": F("int", None, 10, lo=1),
     "output.vtu_every": F("int", None, 5, lo=0),
     "output.plots": F("bool", default=True),
@@ -456,6 +458,10 @@ def valid_scenario(draw):
             put("simulation.dt", *quantity(pk, "s", 1e-6 * hi, 0.999 * hi, log=True))
     if maybe():
         put("simulation.rho_inf", *quantity(pk, "1", 0.0, 1.0, edges=(0.0, 1.0)))
+    if maybe():
+        put("simulation.step_control", pk.choice(SPEC["simulation.step_control"].choices))
+    if maybe():
+        put("simulation.tolerance", *quantity(pk, "1", 1e-12, 1e-2, log=True))
     if maybe():
         put("output.every", pk.integer(1, 1000))
     if maybe():

@@ -28,7 +28,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import InputError
-from ..solvers.generalized_alpha import GeneralizedAlpha, Integrator, NewtonOptions
+from ..solvers.generalized_alpha import GeneralizedAlpha, Integrator, NewtonOptions, StepControl
 from ..solvers.status import Status
 from .names import PETALS, SUBMIRRORS
 from .model import build_model
@@ -82,7 +82,8 @@ def run_scenario(scenario, *, on_output=None, should_stop=None, newton: NewtonOp
     problem = model.system.compile()
     obs = FdstObserver(model)
     sim, out = scenario.simulation, scenario.output
-    integ = Integrator(problem, GeneralizedAlpha(sim.rho_inf), newton or NewtonOptions())
+    control = StepControl(sim.tolerance) if sim.step_control == "adaptive" else None
+    integ = Integrator(problem, GeneralizedAlpha(sim.rho_inf), newton or NewtonOptions(), control)
     n_frames = [0]
     last = {}
     map_times = sorted(scenario.optics.map_times)

@@ -277,6 +277,10 @@ class Simulation:
     dt: float = param(1e-3, unit="s", check=POSITIVE, doc="time step")
     rho_inf: float = param(0.9, unit="1", check=Range(0.0, 1.0),
                            doc="generalized-alpha spectral radius at infinite frequency (1 = no numerical damping)")
+    step_control: str = param("fixed", check=Choice(("fixed", "adaptive")),
+                              doc="fixed: every step dt (halved where Newton fails); adaptive: steps from a local error estimate, dt the first, at most the output interval (output.every x dt)")
+    tolerance: float = param(1e-6, unit="1", check=POSITIVE,
+                             doc="adaptive steps: local error per step, relative to the mirror's size for positions and to 1 for slopes (RMS over the coordinates)")
 
     def _check(self, path):
         if self.dt > self.t_end:

@@ -435,7 +435,7 @@ class System:
         return Assembly(self)
 
     def simulate(self, t_end, dt, rho_inf=0.9, output_every=1, newton=None, throw=False,
-                 check_redundancy=True):
+                 check_redundancy=True, step_control=None):
         """Integrate from t = 0 to ``t_end`` [s] with step ``dt`` [s] (index-3 generalized-alpha).
 
         Parameters
@@ -451,6 +451,9 @@ class System:
             early; by default the partial results are returned with ``status``/``message``.
         check_redundancy
             Check the constraint Jacobian for dependent equations first (small systems).
+        step_control
+            :class:`petalsim.solvers.StepControl`: error-controlled steps (``dt`` the first, at
+            most the output interval ``output_every * dt``); None: fixed steps ``dt``.
 
         Returns
         -------
@@ -464,7 +467,7 @@ class System:
         if check_redundancy:
             model.check_redundancy()
         rec = integrate(model, t_end, dt, rho_inf=rho_inf, output_every=output_every, newton=newton,
-                        q0=model.q0, v0=model.v0, throw=False)
+                        q0=model.q0, v0=model.v0, throw=False, step_control=step_control)
         out = Results.from_record(rec, self, model)
         if throw and not out.success:
             from ..errors import ConvergenceError

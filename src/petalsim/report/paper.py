@@ -95,7 +95,11 @@ def _reusable(folder: Path, sc) -> bool:
         ds = open_results(nc)
     except Exception:                                    # a torn file: run it again
         return False
-    same = ds.attrs.get("scenario") == sc.to_toml() and ds.attrs.get("status") == "completed"
+    try:                 # compared as scenarios: a field added since then takes its default
+        same = (type(sc).from_toml(ds.attrs.get("scenario", "")).to_dict() == sc.to_dict()
+                and ds.attrs.get("status") == "completed")
+    except InputError:
+        same = False
     ds.close()
     return same
 

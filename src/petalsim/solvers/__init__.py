@@ -19,10 +19,10 @@ Bottasso-scaled constraints), the modified Newton iteration with LU reuse, and s
 from __future__ import annotations
 
 from .generalized_alpha import Integrator, integrate
-from .options import GeneralizedAlpha, NewtonOptions, check_run_arguments
+from .options import GeneralizedAlpha, NewtonOptions, StepControl, check_run_arguments
 from .record import IntegrationRecord, Problem, State, StepInfo
 from .linalg import Factorization, SingularMatrixError
 from .status import Status
 
 __all__ = ["GeneralizedAlpha", "IntegrationRecord", "Integrator", "NewtonOptions", "Problem", "StepInfo",
-           "State", "integrate", "check_run_arguments", "Factorization", "SingularMatrixError", "Status"]
+           "State", "StepControl", "integrate", "check_run_arguments", "Factorization", "SingularMatrixError", "Status"]

@@ -81,7 +81,7 @@ import numpy as np
 
 from ..errors import ConvergenceError
 from .linalg import Factorization, SingularMatrixError
-from .options import GeneralizedAlpha, NewtonOptions, check_run_arguments
+from .options import GeneralizedAlpha, NewtonOptions, StepControl, check_run_arguments
 from .record import IntegrationRecord, Problem, State, StepInfo, _Buffers
 from .status import Status
 
@@ -103,10 +103,13 @@ class _StepFailure(Exception):
 
 
 class Integrator:
-    """Fixed-step index-3 generalized-alpha with Newton, LU reuse and step cuts."""
+    """Index-3 generalized-alpha with Newton, LU reuse and step cuts; fixed steps, or with
+    ``control`` (:class:`StepControl`) error-controlled ones."""
 
-    def __init__(self, problem: Problem, scheme: GeneralizedAlpha, newton: NewtonOptions):
+    def __init__(self, problem: Problem, scheme: GeneralizedAlpha, newton: NewtonOptions,
+                 control: StepControl | None = None):
         self.p = problem
+        self.control = control
         self.scheme = scheme
         self.newton = newton
         self.n, self.m = problem.n, problem.m
@@ -133,7 +136,7 @@ class Integrator:
         self._t_iter = 0.0       # running mean cost of a residual + solve [s]
         self.stats = dict(n_steps=0, n_rejected=0, n_newton=0, n_factorizations=0, n_residuals=0,
                           n_restarts=0, n_projections=0, n_retries=0, n_refactor_rate=0,
-                          n_refactor_cost=0)
+                          n_refactor_cost=0, n_rejected_error=0)
 
     # ------------------------------------------------------------------ linear algebra
     def _clock(self) -> float:
@@ -432,13 +435,58 @@ class Integrator:
             self.p.after_step(st.t, st.q, st.v, st.acc, st.lam)
             try:
                 self._record(buf, st)
-                status, message, st = self._loop(buf, st, t_end, dt, output_every)
+                loop = self._loop if self.control is None else self._loop_adaptive
+                status, message, st = loop(buf, st, t_end, dt, output_every)
             except _Stopped as stop:
                 status, message, st = Status.STOPPED, stop.message, stop.state
         rec = self._finish(buf, status, message, st)
         if throw and not status.success:
             raise ConvergenceError(message, partial=rec)
         return rec
+
+    def _try(self, st, h):
+        """One step attempt of size ``h``: ``("ok", new, it, nf, phi)``, ``("event", fraction)``
+        (a latch crossed inside the step) or ``("failed", status, reason)``."""
+        try:
+            new, it, nf, phi = self.step(st, h)
+        except (_StepFailure, SingularMatrixError) as exc:
+            self.stats["n_rejected"] += 1
+            status = exc.status if isinstance(exc, _StepFailure) else Status.SINGULAR
+            reason = exc.reason if isinstance(exc, _StepFailure) else str(exc)
+            self._need_refactor = True
+            return ("failed", status, reason)
+        frac = self.p.event_fraction(new.q) if hasattr(self.p, "event_fraction") else None
+        if frac is not None:
+            return ("event", frac, new, it, nf, phi)
+        return ("ok", new, it, nf, phi)
+
+    def _accept(self, buf, new, h, it, nf, phi):
+        """Book a converged step (projection, records, the problem's after-step hook and a
+        restart it asks for); returns ``(state, None)`` or ``(state, (status, message))``."""
+        if self.projection:
+            new = self.project(new, h)
+        st = new
+        self.stats["n_steps"] += 1
+        buf.st_t.append(st.t)
+        buf.st_h.append(h)
+        buf.st_it.append(it)
+        buf.st_fact.append(nf)
+        buf.st_phi.append(self.p.constraint_violation(phi))
+        if self.p.after_step(st.t, st.q, st.v, st.acc, st.lam):
+            self.stats["n_restarts"] += 1
+            try:
+                st = self.initialize(st.t, st.q, st.v, h)
+            except _StepFailure as exc:
+                return st, (exc.status, f"{exc.status.value} (restart at t = {st.t:g}: {exc.reason})")
+        return st, None
+
+    def _gave_up(self, buf, st, status, reason, cuts):
+        final = status if status in (Status.NONFINITE, Status.SINGULAR) else Status.NEWTON_FAILED
+        msg = (f"{final.value} (stopped at t = {st.t:.6g} s after {cuts} step "
+               f"cuts; last failure: {reason})")
+        if buf.time and buf.time[-1] != st.t:
+            self._record(buf, st)
+        return final, msg, st
 
     def _loop(self, buf, st, t_end, dt, output_every):
         n_nominal = int(math.ceil(t_end / dt - 1e-9)) if t_end > 0 else 0
@@ -452,54 +500,98 @@ class Integrator:
                     h = t_target - st.t
                 if h_event is not None:
                     h = min(h, h_event)
-                try:
-                    new, it, nf, phi = self.step(st, h)
-                except (_StepFailure, SingularMatrixError) as exc:
-                    self.stats["n_rejected"] += 1
-                    status = exc.status if isinstance(exc, _StepFailure) else Status.SINGULAR
-                    reason = exc.reason if isinstance(exc, _StepFailure) else str(exc)
+                res = self._try(st, h)
+                if res[0] == "failed":
                     cuts += 1
                     h_cur = 0.5 * h
                     since_cut = 0
-                    self._need_refactor = True
-                    log.info("t=%g: step h=%g failed (%s); cutting to %g", st.t, h, reason, h_cur)
+                    log.info("t=%g: step h=%g failed (%s); cutting to %g", st.t, h, res[2], h_cur)
                     if h_cur < dt / 2.0 ** self.newton.max_step_cuts:
-                        final = status if status in (Status.NONFINITE, Status.SINGULAR) else Status.NEWTON_FAILED
-                        msg = (f"{final.value} (stopped at t = {st.t:.6g} s after {cuts} step "
-                               f"cuts; last failure: {reason})")
-                        if buf.time and buf.time[-1] != st.t:
-                            self._record(buf, st)
-                        return final, msg, st
+                        return self._gave_up(buf, st, res[1], res[2], cuts)
                     continue
-                frac = self.p.event_fraction(new.q) if hasattr(self.p, "event_fraction") else None
-                if frac is not None and n_event < 20:
+                if res[0] == "event" and n_event < 20:
                     # an event (latch) inside the step: retake it ending at the crossing (secant)
                     n_event += 1
-                    h_event = max(frac, 1e-3) * h
+                    h_event = max(res[1], 1e-3) * h
                     continue
+                if res[0] == "event":              # 20 retakes: accept the step as it is
+                    res = ("ok", *res[2:])
                 h_event, n_event = None, 0
+                new = res[1]
                 if abs(new.t - t_target) < 1e-9 * dt:
                     new.t = t_target
-                if self.projection:
-                    new = self.project(new, h)
-                st = new
-                self.stats["n_steps"] += 1
-                buf.st_t.append(st.t)
-                buf.st_h.append(h)
-                buf.st_it.append(it)
-                buf.st_fact.append(nf)
-                buf.st_phi.append(self.p.constraint_violation(phi))
-                if self.p.after_step(st.t, st.q, st.v, st.acc, st.lam):
-                    self.stats["n_restarts"] += 1
-                    try:
-                        st = self.initialize(st.t, st.q, st.v, h)
-                    except _StepFailure as exc:
-                        return exc.status, f"{exc.status.value} (restart at t = {st.t:g}: {exc.reason})", st
+                st, failure = self._accept(buf, new, h, *res[2:])
+                if failure is not None:
+                    return failure[0], failure[1], st
                 since_cut += 1
                 if h_cur < dt and since_cut >= 4:
                     h_cur, since_cut = min(dt, 2.0 * h_cur), 0
             if (k + 1) % output_every == 0 or k == n_nominal - 1:
                 self._record(buf, st)
+        return Status.SUCCESS, Status.SUCCESS.value, st
+
+    def _error(self, st, new, h) -> float:
+        """Local error estimate of a step, in units of the tolerance: the Newmark family's
+        ``h^2 |beta - 1/6| (q''_{n+1} - q''_n)`` (Zienkiewicz & Xie 1991), RMS over the
+        coordinates weighted by ``tol * coordinate_scale``."""
+        b = self.scheme.coefficients[3]
+        e = (h * h * abs(b - 1.0 / 6.0)) * (new.acc - st.acc) / (self.control.tol * self.scale)
+        return float(np.sqrt(np.mean(e * e))) if e.size else 0.0
+
+    def _loop_adaptive(self, buf, st, t_end, dt, output_every):
+        """Error-controlled steps: each output interval ``H = output_every dt`` is split into
+        equal steps (so the step, and with it the LU factors, changes only between intervals);
+        a step whose error estimate exceeds the tolerance is retaken smaller."""
+        ctl = self.control
+        H = dt * output_every
+        h_max = min(H, ctl.h_max) if ctl.h_max is not None else H
+        h_min = dt / 2.0 ** self.newton.max_step_cuts
+        h_want, cuts = dt, 0
+        n_out = int(math.ceil(t_end / H - 1e-9)) if t_end > 0 else 0
+        for k in range(n_out):
+            t_target = min((k + 1) * H, t_end)
+            while t_target - st.t > 1e-12 * dt:
+                left = t_target - st.t
+                h = left / max(1, math.ceil(left / min(h_want, h_max) - 1e-9))
+                res = self._try(st, h)
+                if res[0] == "failed":
+                    cuts += 1
+                    h_want = 0.5 * h
+                    log.info("t=%g: step h=%g failed (%s); cutting to %g", st.t, h, res[2], h_want)
+                    if h_want < h_min:
+                        return self._gave_up(buf, st, res[1], res[2], cuts)
+                    continue
+                if res[0] == "event":
+                    # a latch inside the step: take steps ending at the crossing (secant)
+                    h_ev = max(res[1], 1e-3) * h
+                    for _ in range(20):
+                        res = self._try(st, h_ev)
+                        if res[0] != "event":
+                            break
+                        h_ev = max(res[1], 1e-3) * h_ev
+                    if res[0] == "event":
+                        res = ("ok", *res[2:])
+                    if res[0] == "failed":
+                        h_want = 0.5 * h
+                        continue
+                    h = h_ev
+                new = res[1]
+                err = self._error(st, new, h)
+                if err > 1.0 and h > h_min:
+                    self.stats["n_rejected_error"] += 1
+                    h_want = h * max(0.2, 0.9 * err ** (-1.0 / 3.0))
+                    continue
+                if abs(new.t - t_target) < 1e-9 * dt:
+                    new.t = t_target
+                st, failure = self._accept(buf, new, h, *res[2:])
+                if failure is not None:
+                    return failure[0], failure[1], st
+                # grow only when the estimate leaves room for half as much again: a new step
+                # size costs a factorization
+                grow = ctl.grow if err == 0.0 else min(ctl.grow, 0.9 * err ** (-1.0 / 3.0))
+                if grow >= 1.5:
+                    h_want = min(h * grow, h_max)
+            self._record(buf, st)
         return Status.SUCCESS, Status.SUCCESS.value, st
 
     def _record(self, buf, st):
@@ -534,7 +626,8 @@ class Integrator:
 
 
 def integrate(problem: Problem, t_end: float, dt: float, rho_inf: float = 0.9, output_every: int = 1,
-              newton: NewtonOptions | None = None, q0=None, v0=None, throw: bool = False) -> IntegrationRecord:
+              newton: NewtonOptions | None = None, q0=None, v0=None, throw: bool = False,
+              step_control: StepControl | None = None) -> IntegrationRecord:
     """Integrate ``problem`` from t = 0 to ``t_end`` [s] with nominal step ``dt`` [s].
 
     Raises
@@ -546,5 +639,5 @@ def integrate(problem: Problem, t_end: float, dt: float, rho_inf: float = 0.9, o
     """
     te, dt_f, oe = check_run_arguments(t_end, dt, output_every)
     scheme = GeneralizedAlpha(rho_inf)
-    integ = Integrator(problem, scheme, newton or NewtonOptions())
+    integ = Integrator(problem, scheme, newton or NewtonOptions(), step_control)
     return integ.run(q0, v0, te, dt_f, oe, throw)

@@ -2,8 +2,8 @@
 
 :class:`GeneralizedAlpha` holds the Chung-Hulbert parameters of a spectral radius at infinite
 frequency (see :mod:`petalsim.solvers.generalized_alpha` for the step formula);
-:class:`NewtonOptions` the tolerances and limits of the iteration; :func:`check_run_arguments`
-validates the run's time arguments.
+:class:`NewtonOptions` the tolerances and limits of the iteration; :class:`StepControl` the
+error-controlled step size; :func:`check_run_arguments` validates the run's time arguments.
 """
 from __future__ import annotations
 
@@ -61,6 +61,30 @@ class NewtonOptions:
                                   and math.isfinite(c) and c > 0):
             raise InputError(f"newton.factorization_cost: must be None or a positive number of "
                              f"iterations, got {c!r}")
+
+
+@dataclass(frozen=True)
+class StepControl:
+    """Error-controlled step size (see :mod:`petalsim.solvers.generalized_alpha`).
+
+    tol : local error tolerance per step, relative to the coordinate scales (position
+        coordinates: the model length [m]; dimensionless ones: 1), RMS over the coordinates.
+    h_max : the largest step [s]; ``None``: the output interval.
+    grow : the largest growth factor of the step from one output interval to the next.
+    """
+
+    tol: float = 1e-6
+    h_max: float | None = None
+    grow: float = 2.0
+
+    def __post_init__(self):
+        if not (isinstance(self.tol, (int, float)) and math.isfinite(self.tol) and self.tol > 0):
+            raise InputError(f"step_control.tol: must be a positive number, got {self.tol!r}")
+        h = self.h_max
+        if h is not None and not (isinstance(h, (int, float)) and math.isfinite(h) and h > 0):
+            raise InputError(f"step_control.h_max: must be None or a positive time [s], got {h!r}")
+        if not (isinstance(self.grow, (int, float)) and 1.0 < self.grow <= 10.0):
+            raise InputError(f"step_control.grow: must be in (1, 10], got {self.grow!r}")
 
 
 @dataclass(frozen=True)
