@@ -1,12 +1,14 @@
 """The hybrid coordinate method against the ANCF shell on the telescope.
 
-    python benchmarks/hcm.py [--preset all-petals] [--t-end 10] [--modes 12] [--only ancf|hcm] [--json FILE]
+    python benchmarks/hcm.py [--preset all-petals] [--t-end 10] [--modes 12] [--only ancf,hcm,hcm-all] [--json FILE]
 
-Runs the preset twice through ``petalsim.fdst.run.run_scenario`` (no files): every petal as
-the nonlinear ANCF shell on the default mesh, and every petal as a hybrid-coordinate body
-(``petals.Ak.method = "hcm"``) whose modes come from a twice finer petal mesh (the center mirror
-stays an ANCF shell on the default mesh in both). Prints the wall time of each and the peak Q0
-and JQ0 deformation and sub-mirror surface RMS of each.
+Runs the preset through ``petalsim.fdst.run.run_scenario`` (no files) three ways: every
+sub-mirror as the nonlinear ANCF shell on the default mesh (``ancf``); every petal as a
+hybrid-coordinate body (``petals.Ak.method = "hcm"``) whose modes come from a twice finer petal
+mesh, the center an ANCF shell on the default mesh (``hcm``); and every sub-mirror, the center
+too (``center.method = "hcm"``), as a hybrid-coordinate body with modes from the twice finer
+mesh (``hcm-all``). Prints the wall time of each and the peak Q0 and JQ0 deformation and
+sub-mirror surface RMS of each.
 """
 from __future__ import annotations
 
@@ -43,7 +45,7 @@ def main(argv=None):
     ap.add_argument("--preset", default="all-petals")
     ap.add_argument("--t-end", type=float, default=10.0)
     ap.add_argument("--modes", type=int, default=12)
-    ap.add_argument("--only", choices=("ancf", "hcm"), help="run one of the two")
+    ap.add_argument("--only", default="ancf,hcm,hcm-all", help="comma-separated: ancf, hcm, hcm-all")
     ap.add_argument("--json", metavar="FILE")
     a = ap.parse_args(argv)
     base = get_preset(a.preset).updated({"simulation": {"t_end": a.t_end}, "optics": {"enabled": False}})
@@ -51,17 +53,20 @@ def main(argv=None):
     hcm = base.updated({"petals": {n: {"method": "hcm"} for n in PETALS}, "hcm": {"n_modes": a.modes},
                         "mesh": {"petal_n_radial": 2 * m.petal_n_radial, "petal_n_circ": 2 * m.petal_n_circ,
                                  "petal_ratio": m.petal_ratio ** 0.5}})
+    fine_center = {"center_n": 2 * m.center_n, "center_n_radial": 2 * m.center_n_radial,
+                   "center_ratio": m.center_ratio ** 0.5}
+    hcm_all = hcm.updated({"center": {"method": "hcm"}, "mesh": fine_center})
     out = {"preset": a.preset, "t_end": a.t_end, "n_modes": a.modes}
-    for k, sc in (("ancf", base), ("hcm", hcm)):
-        if a.only in (None, k):
+    for k, sc in (("ancf", base), ("hcm", hcm), ("hcm-all", hcm_all)):
+        if k in a.only.split(","):
             out[k] = peaks(sc)
-    for k in [k for k in ("ancf", "hcm") if k in out]:
+    for k in [k for k in ("ancf", "hcm", "hcm-all") if k in out]:
         r = out[k]
-        print(f"{k:5s} {r['status']}: {r['wall']:7.1f} s wall, {r['steps']} steps; peak Q0 "
+        print(f"{k:7s} {r['status']}: {r['wall']:7.1f} s wall, {r['steps']} steps; peak Q0 "
               f"{r['q0'] * 1e6:.2f} um, JQ0 {r['jq0'] * 1e6:.3f} um, surface RMS {r['rms'] * 1e6:.3f} um")
-    if "ancf" in out and "hcm" in out:
-        print(f"speed-up {out['ancf']['wall'] / out['hcm']['wall']:.2f}x; "
-              f"Q0 {100 * (out['hcm']['q0'] / out['ancf']['q0'] - 1):+.2f}%")
+    for k in [k for k in ("hcm", "hcm-all") if k in out and "ancf" in out]:
+        print(f"{k}: speed-up {out['ancf']['wall'] / out[k]['wall']:.2f}x; "
+              + "; ".join(f"{q} {100 * (out[k][q] / out['ancf'][q] - 1):+.2f}%" for q in ("q0", "jq0", "rms")))
     if a.json:
         with open(a.json, "w") as fh:
             json.dump(out, fh, indent=1)

@@ -176,3 +176,97 @@ def test_telescope_petal_by_hybrid_coordinates_matches_the_ancf_shell():
         assert q[1] == pytest.approx(q[0], rel=rel) and q[0] > 1e-3
         assert f[1] == pytest.approx(f[0], rel=2 * rel)
         np.testing.assert_allclose(freqs[1], freqs[0], rtol=5e-3)
+
+
+# ---------------------------------------------------------------------- modal center: welds
+def _center_with_bracket(modal, n_modes=12, torque=0.05):
+    """The F-DST center mirror clamped on its hub, one hinge bracket bonded to its edge segment
+    (ANCF: every segment node bonded; modal: welded to the segment's marker, a Craig-Bampton
+    interface), a torque about the edge ramped on over 5 ms."""
+    from petalsim.elements.kirchhoff import KirchhoffShell
+    from petalsim.fdst.model import build_geometry, build_laminate
+    from petalsim.fdst.scenario import Scenario
+    sc = Scenario()
+    geo = build_geometry(sc)
+    s = ps.System(gravity=None)
+    el = KirchhoffShell(geo.center_mesh, build_laminate(sc), quadrature=4, membrane="assumed", stabilization=0.1)
+    hub = s.add_rigid_body(0.1, np.diag([1e-4] * 3), (0.0, 0.0, 0.0), name="hub")
+    s.fix(hub)
+    seg = geo.hinge_edge_nodes(0)[0]
+    P = geo.hinge_points(0)
+    ex, ez = geo.edge_tangent(0), np.array([0.0, 0.0, 1.0])
+    L, m = np.linalg.norm(P[1] - P[0]), 2e-4
+    br = s.add_rigid_body(m, np.eye(3) * m * L ** 2 / 12, P.mean(axis=0),
+                          orientation=np.column_stack([ex, np.cross(ez, ex), ez]), name="bracket")
+    if modal:
+        c = s.add_modal_shell(hub, el, geo.hub_nodes, n_modes, damping=1e-4, markers=[seg], name="C")
+    else:
+        c = s.add_shell(el, damping=1e-4, name="C")
+        s.attach(c, hub, geo.hub_nodes)
+    weld = s.attach(c, br, seg)
+    s.add_torque(br, lambda t: torque * ex * min(1.0, t / 0.005))
+    return s, br, weld
+
+
+def test_modal_weld_derivatives_match_finite_differences():
+    from petalsim.mbs.ffrf import ModalWeld
+    s, br, _ = _center_with_bracket(True, n_modes=4)
+    weld = next(c for c in s._constraints if isinstance(c, ModalWeld))
+    rng = np.random.default_rng(3)
+    x = np.zeros(len(weld.gdofs))
+    x[:7] = s._body(br).q0()
+    x[7:14] = [0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0]
+    x += 0.05 * rng.standard_normal(x.size)           # a general state, Euler parameters not unit
+    j = weld.jet(x, 0.0, True)
+    h = 1e-6
+    for k in range(x.size):
+        e = np.zeros(x.size)
+        e[k] = h
+        jp, jm = weld.jet(x + e, 0.0, True), weld.jet(x - e, 0.0, True)
+        np.testing.assert_allclose((jp.val - jm.val) / (2 * h), j.jac[:, k], atol=1e-7)
+        np.testing.assert_allclose((jp.jac - jm.jac) / (2 * h), j.hess[:, :, k], atol=1e-6)
+    assert np.abs(weld.jet(np.r_[s._body(br).q0(), 0, 0, 0, 1, 0, 0, 0, np.zeros(weld.jet(x, 0, False).jac.shape[1] - 14)], 0.0, False).val).max() < 1e-15
+
+
+def test_modal_center_bracket_follows_the_ancf_center():
+    """The bracket's z motion under the edge torque: modal center (12 modes + 6 constraint
+    modes of the bracket's segment) against the nonlinear ANCF center with the bracket bonded
+    on every segment node: within 1.5% of the peak over 0.1 s (the segment moves rigidly in both;
+    0.1 mm on the 2 mm laminate, where the shell is still linear: at 1 mm the modal center is
+    4% softer, the method's known limit)."""
+    z = {}
+    for modal in (False, True):
+        s, br, _ = _center_with_bracket(modal)
+        out = s.simulate(0.1, 2e-4, output_every=5, check_redundancy=False)
+        assert out.success
+        p = out.position(br)
+        z[modal] = p[:, 2] - p[0, 2]
+    peak = np.abs(z[False]).max()
+    assert peak > 5e-5
+    assert np.abs(z[True] - z[False]).max() < 0.015 * peak
+
+
+def test_telescope_center_by_hybrid_coordinates_matches_the_ancf_center():
+    """Free-floating, A1 by servo in 3 s, coarse mesh: the center as a hybrid-coordinate body on
+    the spacecraft (12 modes + 48 constraint modes) against the ANCF center: the center's JQ0 and
+    surface RMS, A1's Q0 and the pointing deviation within 0.5% (measured 0.10%, 0.16%, 0.0001%,
+    0%); the deployed telescope's lowest elastic frequencies within 0.5%. With the law 3 times
+    faster (9 times the loads) the JQ0 and RMS differences grow 9 times (0.9%, 1.5%): they are the
+    nonlinear ANCF center's, which the linear modes leave out."""
+    from petalsim.fdst.model import build_model
+    from petalsim.fdst.modes import modes_at_opening
+    base = ps.get_preset("servo").updated({
+        "support": "free-floating", "servo": {"duration": 3.0}, "simulation": {"t_end": 3.0, "dt": 2e-3},
+        "output": {"every": 5, "vtu_every": 0, "plots": False},
+        "mesh": {"center_n": 4, "center_n_radial": 3, "petal_n_radial": 3, "petal_n_circ": 4}})
+    runs, freqs = [], []
+    for method in ("ancf-shell", "hcm"):
+        sc = base.updated({"center": {"method": method}})
+        runs.append(ps.run(sc))
+        assert runs[-1].attrs["status"] == "completed"
+        freqs.append(modes_at_opening(build_model(sc), None, 10).frequency)
+    for name, sel in (("jq0_deformation", {"petal": "A1"}), ("surface_rms", {"submirror": "C"}),
+                      ("q0_deformation", {"petal": "A1"}), ("pointing_deviation", {})):
+        a, b = (float(np.abs(ds[name].sel(**sel)).max()) for ds in runs)
+        assert b == pytest.approx(a, rel=5e-3), name
+    np.testing.assert_allclose(freqs[1][6:], freqs[0][6:], rtol=5e-3)

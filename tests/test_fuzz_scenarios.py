@@ -167,6 +167,7 @@ SPEC = {
     "output.vtu_every": F("int", None, 5, lo=0),
     "output.plots": F("bool", default=True),
     "hcm.n_modes": F("int", None, 12, lo=0, hi=200),
+    "center.method": F("choice", default="ancf-shell", choices=("ancf-shell", "hcm")),
     "optics.enabled": F("bool", default=True),
     "optics.wavelength": F("float", "nm", 633.0, **POS),
     "optics.n_zernike": F("int", None, 36, lo=3, hi=105),
@@ -178,7 +179,7 @@ SPEC = {
     "modes.count": F("int", None, 12, lo=1, hi=200),
 }
 TABLES = {  # table path -> its keys
-    "": ["name", "description", "support", "geometry", "mass", "laminate", "mesh", "petals",
+    "": ["name", "description", "support", "geometry", "mass", "laminate", "mesh", "center", "petals",
          "elastic", "servo", "simulation", "output", "hcm", "optics", "modes"],
     "petals": list(PETALS),
 }
@@ -471,6 +472,8 @@ def valid_scenario(draw):
     if maybe():
         put("hcm.n_modes", pk.integer(0, 20))
     if maybe():
+        put("center.method", pk.choice(SPEC["center.method"].choices))
+    if maybe():
         put("optics.wavelength", *quantity(pk, "nm", 1e-7, 2e-5, log=True))
     if maybe():
         put("optics.n_zernike", pk.integer(3, 105))
@@ -583,7 +586,7 @@ def broken_scenario(draw, category):
         set_path(doc, path, bad_type_value(draw, spec(path)))
         return doc, category, path
     if category == "table type":
-        tables = ["geometry", "mass", "laminate", "mesh", "petals", "elastic", "servo", "simulation",
+        tables = ["geometry", "mass", "laminate", "mesh", "center", "petals", "elastic", "servo", "simulation",
                   "output", "hcm", "optics", "modes", "laminate.custom"] + [f"petals.{n}" for n in PETALS]
         path = uniform(draw, tables)
         del_path(doc, path)

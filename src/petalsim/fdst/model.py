@@ -98,7 +98,19 @@ def build_model(sc: Scenario) -> FdstModel:
     if ref_angle:
         cmesh = cmesh.with_directions(np.array([np.cos(ref_angle), np.sin(ref_angle), 0.0]))
     c_el = KirchhoffShell(cmesh, center_lam, **shell)
-    center = system.add_shell(c_el, damping=beta, name="C")
+    spacecraft, sat_offset = None, np.zeros(3)
+    modal_center = sc.center.method == "hcm"
+
+    def add_spacecraft():
+        M, zc, J, z_sat = spacecraft_inertia(sc, geo)
+        return (system.add_rigid_body(M, J, (0.0, 0.0, zc), name="spacecraft"),
+                np.array([0.0, 0.0, z_sat - zc]))
+    if modal_center and sc.support == "free-floating":     # the modal center's frame: first
+        spacecraft, sat_offset = add_spacecraft()
+    if modal_center:
+        center = _modal_center(system, sc, geo, c_el, spacecraft, beta)
+    else:
+        center = system.add_shell(c_el, damping=beta, name="C")
     elements = {"C": c_el}
     petal_lam = build_laminate(sc)
     petals, joints, brackets = [], [], []
@@ -123,16 +135,32 @@ def build_model(sc: Scenario) -> FdstModel:
         joints.append(joint)
         brackets.append(bracket)
         _add_drive(system, sc, joint, spec, fold[k])
-    spacecraft, sat_offset = None, np.zeros(3)
-    if sc.support == "center-fixed":
+    if modal_center:
+        pass                                   # clamped on its frame (the hub) by its modes
+    elif sc.support == "center-fixed":
         system.fix(center, nodes=geo.hub_nodes, dofs="all", name="hub_clamp")
     else:
-        M, zc, J, z_sat = spacecraft_inertia(sc, geo)
-        spacecraft = system.add_rigid_body(M, J, (0.0, 0.0, zc), name="spacecraft")
+        spacecraft, sat_offset = add_spacecraft()
         system.attach(center, spacecraft, geo.hub_nodes, name="hub_bond")
-        sat_offset = np.array([0.0, 0.0, z_sat - zc])
     return FdstModel(sc, geo, system, center, petals, joints, spacecraft, sat_offset, fold, fwd,
                      brackets, elements)
+
+
+def _modal_center(system: System, sc: Scenario, geo: MirrorGeometry, element, spacecraft, damping):
+    """The center mirror by the hybrid coordinate method: a modal body on the hub (a rigid hub
+    held fixed when center-fixed, else the spacecraft it is part of), clamped on the hub circle,
+    with the eight hinge brackets' edge segments as Craig-Bampton interfaces (markers)."""
+    if spacecraft is None:
+        frame = system.add_rigid_body(1e-3, np.eye(3) * 1e-7, (0.0, 0.0, 0.0), name="hub")
+        system.fix(frame, name="hub_clamp")
+    else:
+        frame = spacecraft
+    markers = [geo.hinge_edge_nodes(k)[0] for k in range(8)]
+    try:
+        return system.add_modal_shell(frame, element, geo.hub_nodes, sc.hcm.n_modes, damping=damping,
+                                      name="C", markers=markers)
+    except InputError as exc:
+        raise InputError(f"hcm.{exc} on the center mirror's mesh; use fewer modes or a finer mesh") from None
 
 
 def _hinge(system: System, sc: Scenario, geo: MirrorGeometry, k: int, center, petal, forward: bool,

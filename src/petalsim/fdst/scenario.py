@@ -194,6 +194,13 @@ def _petal(fold):
 
 
 @dataclass(frozen=True)
+class Center:
+    """The center sub-mirror C (the octagon on its hub)."""
+    method: str = param("ancf-shell", check=Choice(("ancf-shell", "hcm")),
+                        doc="ancf-shell = nonlinear ANCF shell; hcm = hybrid coordinate method: the hub (the spacecraft when free-floating) as the floating reference frame, carrying hcm.n_modes modes clamped on the hub and at the eight hinge brackets plus six static constraint modes per bracket (Craig-Bampton); the brackets are welded to their edge segments' markers")
+
+
+@dataclass(frozen=True)
 class Petals:
     """The eight petals A1..A8 (A_k hinged to octagon edge k-1, centred on 45 (k-1) deg)."""
     A1: Petal = param(doc="petal A1 (on +x)", factory=_petal("forward"))
@@ -298,8 +305,8 @@ class Output:
 
 @dataclass(frozen=True)
 class Hcm:
-    """The hybrid coordinate method's petals (``petals.Ak.method = "hcm"``)."""
-    n_modes: int = param(12, check=Range(0.0, 200.0), doc="fixed-interface modes of the petal clamped on its hinge bracket, lowest first (0: a rigid petal)")
+    """The hybrid coordinate method's sub-mirrors (``petals.Ak.method``, ``center.method = "hcm"``)."""
+    n_modes: int = param(12, check=Range(0.0, 200.0), doc="fixed-interface modes of each hcm sub-mirror clamped on its interfaces (a petal: its hinge bracket; C: the hub and the eight brackets, plus 48 static constraint modes), lowest first (0: a rigid petal)")
 
 
 @dataclass(frozen=True)
@@ -336,6 +343,7 @@ class Scenario(Document):
     mass: Mass = param(doc="rigid-part masses", factory=Mass)
     laminate: LaminateSpec = param(doc="mirror laminate", factory=LaminateSpec)
     mesh: MeshSpec = param(doc="shell meshes", factory=MeshSpec)
+    center: Center = param(doc="the center mirror", factory=Center)
     petals: Petals = param(doc="the eight petals", factory=Petals)
     elastic: ElasticHinge = param(doc="elastic hinge parameters", factory=ElasticHinge)
     servo: Servo = param(doc="servo law parameters", factory=Servo)

@@ -38,8 +38,13 @@ from __future__ import annotations
 import numpy as np
 import scipy.sparse as sp
 
+import logging
+
 from ..errors import InputError
+from .constraints import DenseConstraint
 from .rotation import G_matrix, quaternion_from_matrix, rotation_matrix
+
+log = logging.getLogger(__name__)
 
 
 def _axial(Y: np.ndarray) -> np.ndarray:
@@ -69,11 +74,17 @@ class ModalBody:
     ``element``: the shell's element set on its *reference* mesh; ``q_frame_ref``: the frame's
     pose ``(R, p)`` in that reference configuration; ``q_shell_init``: the shell's initial ANCF
     coordinates (the frame moved rigidly with it, so that ``eta = 0`` at the start);
-    ``interface``: the nodes clamped to the frame; ``n_modes``; ``damping`` beta [s]."""
+    ``interface``: the nodes clamped to the frame; ``n_modes``; ``damping`` beta [s];
+    ``markers``: node sets where rigid bodies attach (:class:`ModalWeld`), interfaces of a
+    Craig-Bampton basis: the normal modes are those with ``interface`` and every marker clamped,
+    and each marker adds the six static constraint modes of a unit rigid motion of its nodes (the
+    others free of load), so a marker's nodes move rigidly, as a bonded bracket makes them, and
+    the static stiffness at each marker is the full shell's; the basis is then re-diagonalized
+    (Ritz vectors, ``n_modes + 6 len(markers)`` modes)."""
 
     kind = "modal"
 
-    def __init__(self, name, frame, element, interface, n_modes, q_frame_ref, damping=0.0):
+    def __init__(self, name, frame, element, interface, n_modes, q_frame_ref, damping=0.0, markers=()):
         from ..shell_model import ShellModel
         self.name = name
         self.frame = frame
@@ -92,15 +103,25 @@ class ModalBody:
         C0 = q_ref.copy()
         C0[0::3] -= R0
         self.C0 = C0 @ A0                           # in the frame: A0^T (x - R0), A0^T r_u
-        if self.n:
+        if self.n or len(markers):
             model = ShellModel.from_element(element)
             model.clamp(interface)
+            for nodes in markers:             # Craig-Bampton: every interface clamped
+                model.clamp(nodes)
             n_free = model._reduction.shape[1]
-            if self.n >= n_free:
+            if len(markers) and self.n >= n_free:
+                # every node on an interface but a few: the constraint modes carry the shell
+                log.warning("%s: %d normal modes instead of %d (%d free coordinates between the "
+                            "interfaces)", name, max(n_free - 1, 0), self.n, n_free)
+                self.n = max(n_free - 1, 0)
+            if self.n and self.n >= n_free:
                 raise InputError(f"n_modes: at most {n_free - 1} (the shell clamped on its interface has "
                                  f"{n_free} degrees of freedom), got {self.n}")
-            freqs, shapes = model.modes(self.n)
+            freqs, shapes = model.modes(self.n) if self.n else (np.zeros(0), np.zeros((0, element.n_dof)))
             self.omega2 = (2.0 * np.pi * freqs) ** 2
+            if len(markers):
+                self.omega2, shapes = _ritz_with_markers(element, interface, markers, shapes)
+                self.n = len(self.omega2)
             Phi = shapes.reshape(self.n, n_c, 3) @ A0      # frame components
         else:
             self.omega2 = np.zeros(0)
@@ -120,6 +141,23 @@ class ModalBody:
         self.K_cross = _axial(self.X) if self.n else np.zeros((0, 0, 3))   # [l, k] = int Phi_l x Phi_k
 
     # ------------------------------------------------------------------ kinematics
+    def marker_maps(self, nodes):
+        """The rigid marker of node set ``nodes`` in the frame: its reference point ``c (3,)``
+        (the nodes' centroid), and the linear maps of ``eta`` to its displacement ``P (3, n_m)``
+        (the nodes' mean displacement) and its small rotation ``Theta (3, n_m)`` (the mean of
+        each node's least-squares rotation of its two slopes, ``dr_a = omega x r_a``)."""
+        nodes = np.asarray(nodes, dtype=np.int64)
+        c = self.C0[3 * nodes].mean(axis=0)
+        if not self.n:
+            return c, np.zeros((3, 0)), np.zeros((3, 0))
+        P = self.Phi[:, 3 * nodes, :].mean(axis=1).T
+        Theta = np.zeros((3, self.n))
+        for i in nodes:
+            ru, rv = self.C0[3 * i + 1], self.C0[3 * i + 2]
+            W = np.linalg.pinv(np.vstack([-_skew(ru), -_skew(rv)]))            # (3, 6)
+            Theta += W @ np.vstack([self.Phi[:, 3 * i + 1, :].T, self.Phi[:, 3 * i + 2, :].T])
+        return c, P, Theta / len(nodes)
+
     def coefficients(self, eta) -> np.ndarray:
         """``C(eta) (n_c, 3)`` in the frame."""
         return self.C0 + np.einsum("k,kci->ci", eta, self.Phi)
@@ -255,6 +293,141 @@ class ModalBody:
         A = rotation_matrix(x[3:7])
         S = self.s0 + self.S_phi @ x[7:]
         return self.mass, self.mass * x[:3] + A @ S
+
+
+def _ritz_with_markers(element, interface, markers, modes):
+    """Natural modes of the shell clamped on ``interface`` in the span of ``modes (n, n_dof)`` and
+    the static shapes of a unit rigid motion (three translations, three rotations about the
+    centroid) of each marker's nodes: ``(omega^2 (k,), shapes (k, n_dof))``, mass normalized."""
+    import scipy.linalg as sla
+    import scipy.sparse.linalg as spla
+    n_dof = element.n_dof
+    q = np.asarray(element.q_ref, float).reshape(-1, 3, 3)       # node, (r, r_u, r_v), xyz
+    _, K = element.internal_force_and_tangent(element.q_ref)
+    K = sp.csr_matrix(K)
+    M = sp.csr_matrix(element.mass_matrix)
+    fixed = np.zeros(n_dof, dtype=bool)
+    for i in interface:
+        fixed[9 * i:9 * i + 9] = True
+    shapes = []
+    for nodes in markers:
+        nodes = np.asarray(nodes, dtype=np.int64)
+        centre = q[nodes, 0].mean(axis=0)
+        for j in range(6):
+            u = np.zeros((q.shape[0], 3, 3))
+            e = np.eye(3)[j % 3]
+            if j < 3:
+                u[nodes, 0] = e
+            else:
+                u[nodes, 0] = np.cross(e, q[nodes, 0] - centre)
+                u[nodes, 1:] = np.cross(e, q[nodes, 1:])
+            shapes.append(u.ravel())
+    U = np.array(shapes)                                             # (6 m, n_dof): prescribed parts
+    pres = fixed.copy()
+    for nodes in markers:
+        for i in nodes:
+            pres[9 * i:9 * i + 9] = True
+    free = ~pres
+    lu = spla.splu(K[free][:, free].tocsc())
+    U[:, free] = -lu.solve(np.asarray((K[free][:, pres] @ U[:, pres].T))).T
+    B = np.vstack([modes, U])
+    Mr, Kr = B @ (M @ B.T), B @ (K @ B.T)
+    Mr, Kr = 0.5 * (Mr + Mr.T), 0.5 * (Kr + Kr.T)
+    d, V = np.linalg.eigh(Mr)                    # drop directions the basis repeats
+    keep = d > 1e-10 * d.max()
+    T = V[:, keep] / np.sqrt(d[keep])
+    w2, Z = sla.eigh(T.T @ Kr @ T)
+    return np.clip(w2, 0.0, None), (B.T @ (T @ Z)).T
+
+
+class ModalWeld(DenseConstraint):
+    """A rigid body welded to the marker of a modal body's node set (:meth:`ModalBody.marker_maps`):
+    the body's point at the marker and its axes follow the marker, whose position and small
+    rotation are linear in the modal coordinates and carried by the frame:
+
+        x_b + A_b s_b - [x_f + A_f (c + P eta)] = 0,
+        e_i(A_b) . (A_f (d_j + D_j eta)) = 0  for (i, j) = (1, 2), (2, 3), (3, 1),
+
+    ``d_j`` the body's initial axes in the frame, ``D_j = -[d_j x] Theta`` (the marker's small
+    rotation acting on them). A point of a rigid body rotated by Euler parameters is quadratic in
+    them (``A(p) s = p . T(s) p / 2``) and these terms are linear in ``eta``, so the equations'
+    first and second derivatives are closed-form (cf. RBE3/MarkerSuperElementRigid markers of
+    commercial and open FFRF codes)."""
+
+    kind = "modal_weld"
+
+    def __init__(self, name, modal, body, nodes):
+        from .rotation import rotate_hessian_tensor
+        super().__init__(name)
+        self.m = 6
+        fr = modal.frame
+        self.c, P, Theta = modal.marker_maps(nodes)
+        nm = modal.n
+        self.gdofs = np.r_[body.dofs(), fr.dofs(), modal.offset + np.arange(nm)].astype(np.int64)
+        self.length_rows = np.array([True] * 3 + [False] * 3)
+        self._set_dense_pattern()
+        Ab0, Af0 = rotation_matrix(body.p0), rotation_matrix(fr.p0)
+        marker0 = fr.r0 + Af0 @ self.c
+        self.s_b = Ab0.T @ (marker0 - body.r0)
+        d = Af0.T @ Ab0                                   # columns: the body's axes in the frame
+        self.d = [d[:, j] for j in range(3)]
+        self.D = [-_skew(self.d[j]) @ Theta for j in range(3)]
+        self.P = P
+        self.Te = np.stack([rotate_hessian_tensor(e) for e in np.eye(3)])      # (3, 3, 4, 4)
+        self.Ts_b = rotate_hessian_tensor(self.s_b)
+        self.Tb = [rotate_hessian_tensor(e) for e in np.eye(3)]
+
+    def _frame_vec(self, x, c, L, second):
+        """Jet of ``A_f(p) (c + L eta)`` over the local coordinates (frame at 7, eta at 14)."""
+        from .jet import Jet
+        n = len(self.gdofs)
+        p, eta = x[10:14], x[14:]
+        u = c + L @ eta
+        Tu = np.einsum("k,kabc->abc", u, self.Te)         # (3, 4, 4)
+        Jp = Tu @ p                                       # (3, 4)
+        jac = np.zeros((3, n))
+        jac[:, 10:14] = Jp
+        A = rotation_matrix(p)
+        jac[:, 14:] = A @ L
+        h = None
+        if second:
+            h = np.zeros((3, n, n))
+            h[:, 10:14, 10:14] = Tu
+            TLp = np.einsum("kj,kabc,c->abj", L, self.Te, p)     # (3, 4, m)
+            h[:, 10:14, 14:] = TLp
+            h[:, 14:, 10:14] = np.swapaxes(TLp, 1, 2)
+        return Jet(0.5 * (Jp @ p), jac, h, second)
+
+    def _body_vec(self, x, s, T, with_r, second):
+        from .jet import Jet
+        n = len(self.gdofs)
+        p = x[3:7]
+        Jp = T @ p
+        jac = np.zeros((3, n))
+        jac[:, 3:7] = Jp
+        val = 0.5 * (Jp @ p)
+        if with_r:
+            val = val + x[:3]
+            jac[0, 0], jac[1, 1], jac[2, 2] = 1.0, 1.0, 1.0
+        h = None
+        if second:
+            h = np.zeros((3, n, n))
+            h[:, 3:7, 3:7] = T
+        return Jet(val, jac, h, second)
+
+    def jet(self, x, t, second):
+        from .jet import Jet, concat, dot
+        n = len(self.gdofs)
+        xb = self._body_vec(x, self.s_b, self.Ts_b, True, second)
+        xf = self._frame_vec(x, self.c, self.P, second)
+        xf = Jet(xf.val + x[7:10], xf.jac.copy(), xf.hess, second)
+        xf.jac[0, 7], xf.jac[1, 8], xf.jac[2, 9] = 1.0, 1.0, 1.0
+        eqs = [xb - xf]
+        for i, j in ((0, 1), (1, 2), (2, 0)):
+            b = self._body_vec(x, None, self.Tb[i], False, second)
+            m = self._frame_vec(x, self.d[j], self.D[j], second)
+            eqs.append(dot(b, m))
+        return concat(eqs)
 
 
 def frame_pose(R, A) -> np.ndarray:

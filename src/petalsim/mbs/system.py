@@ -185,14 +185,16 @@ class System:
         return self._add_body(body)
 
     def add_modal_shell(self, frame, element_set, interface, n_modes, frame_reference=None,
-                        damping=0.0, name=None) -> BodyHandle:
+                        damping=0.0, name=None, markers=()) -> BodyHandle:
         """Add a shell as a floating-frame body (hybrid coordinate method,
         :mod:`petalsim.mbs.ffrf`) on the rigid body ``frame``: ``n_modes`` fixed-interface modes
         of ``element_set`` clamped at the ``interface`` nodes (indices or a node-set name),
         carried by the frame's motion. ``frame_reference``: the frame's pose ``(position (3,),
         rotation (3, 3))`` in the element set's reference configuration (default: the frame's
         initial pose); the shell starts undeformed, moved rigidly with the frame.
-        ``damping``: Kelvin-Voigt beta [s], modally ``beta omega_k^2``. Returns the handle of the
+        ``damping``: Kelvin-Voigt beta [s], modally ``beta omega_k^2``. ``markers``: node sets
+        (indices or names) where rigid bodies will be attached (:meth:`attach`); each adds six
+        static shapes to the basis (``n_modes + 6 len(markers)`` Ritz modes). Returns the handle of the
         modal coordinates ``eta (n_modes,)`` [sqrt(kg) m] (the frame keeps its own handle: joints,
         drives and forces act on it)."""
         from .ffrf import ModalBody, frame_pose
@@ -207,7 +209,9 @@ class System:
         d = float(damping)
         if not np.isfinite(d) or d < 0:
             raise InputError(f"damping: must be >= 0 [s], got {damping!r}")
-        body = ModalBody(self._name(name, "modal", self._bodies), fb, element_set, nodes, int(n_modes), ref, d)
+        marks = [self._node_list(element_set.mesh, m, "markers", "the mesh") for m in markers]
+        body = ModalBody(self._name(name, "modal", self._bodies), fb, element_set, nodes, int(n_modes), ref, d,
+                         marks)
         return self._add_body(body)
 
     def add_shell(self, element_set, q0=None, qdot0=None, velocity=None, angular_velocity=None,
@@ -400,9 +404,18 @@ class System:
         return self._add_constraint(FixDofs(nm, bd.offset + loc, bd.q_init[loc], lr), "fix")
 
     def attach(self, shell, body, nodes, name=None) -> ConstraintHandle:
-        """Attach shell nodes rigidly (position and both gradients) to a rigid body or the ground."""
+        """Attach shell nodes rigidly (position and both gradients) to a rigid body or the ground.
+        On a modal shell (:meth:`add_modal_shell`) the rigid body is welded to the nodes' marker
+        (:class:`petalsim.mbs.ffrf.ModalWeld`: their mean displacement and rotation, six equations)."""
         sh = self._body(shell, "shell")
         bd = self._body(body, "body")
+        if sh.kind == "modal":
+            from .ffrf import ModalWeld
+            if bd.kind != "rigid" or bd is sh.frame:
+                raise InputError("body: expected a rigid body other than the modal shell's frame")
+            nd = self._node_list(sh.element.mesh, nodes, "nodes", f"shell {sh.name!r}")
+            return self._add_constraint(ModalWeld(self._name(name, "attach", self._chandles), sh, bd, nd),
+                                        "attachment")
         if sh.kind != "shell":
             raise InputError("shell: expected an ANCF shell body")
         if bd is sh:
