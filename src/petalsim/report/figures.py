@@ -153,7 +153,6 @@ def fig21(runs):
         ds = runs[key]
         ax.plot(_t(ds), _v(ds, "pointing_deviation") * DEG, label=label)
     ax.set_ylabel("pointing angular deviation [deg]")
-    ax.set_yscale("log")
     ax.legend(fontsize=8)
     return fig
 
@@ -198,7 +197,7 @@ FIGURES = (
     (18, fig18, "Fig. 18: Displacement of the primary mirror center and of the satellite body center, A1 deploying alone"),
     (19, fig19, "Fig. 19: Displacement of the primary mirror center and of the satellite body center, A1 and A5 deploying together"),
     (20, fig20, "Fig. 20: Displacement of the primary mirror center and of the satellite body center, A1, A3, A5 and A7 deploying together"),
-    (21, fig21, "Fig. 21: Pointing angular deviation of the primary mirror (its optical axis against the initial one) with the three strategies (logarithmic axis)"),
+    (21, fig21, "Fig. 21: Pointing angular deviation of the primary mirror (its optical axis against the initial one) with the three strategies (the symmetric ones: zero to round-off)"),
     (22, fig22, "Fig. 22: z-displacement at the center of the primary mirror and of the satellite body with the three strategies"),
     (23, fig23, "Fig. 23: z-displacement of the hinge joints with the three strategies"),
 )

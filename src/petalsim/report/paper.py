@@ -217,11 +217,15 @@ def _document(quick, records, statements, est, rows, figures, wall, t_runs, t_co
     from .statements import HEADER
     doc = Document("petalsim: the flower-like deployable space telescope of You, Liang, Yu & Wen (2021), reproduced")
     stamp = time.strftime("%Y-%m-%d %H:%M", time.localtime())
+    computed = sum(r["wall_s"] for r in records)
+    reused = sum(r["reused"] for r in records)
     doc.para(f"petalsim {__version__}, {stamp}. Reference: You, Liang, Yu & Wen, *Dynamics of a "
              "flower-like deployable space telescope with flexible laminated mirrors* (Chinese Journal "
              "of Aeronautics, 2021). The model's parameters and assumptions: `docs/model.md` of the "
-             f"petalsim repository. Whole report: {_fmt_s(wall)} on this machine (runs "
-             f"{_fmt_s(t_runs)}, convergence and step checks {_fmt_s(t_conv)}).")
+             f"petalsim repository. This report took {_fmt_s(wall)} on this machine (runs "
+             f"{_fmt_s(t_runs)}, convergence and step checks {_fmt_s(t_conv)})"
+             + (f"; {reused} of its {len(records)} runs were reused from an earlier invocation, and the "
+                f"eight runs took {_fmt_s(computed)} when computed (the Runs table)" if reused else "") + ".")
     if quick:
         doc.para("**Quick form (`--quick`)**: every run is 0.3 s long on a coarse mesh (a smoke test "
                  "of the whole pipeline). Its numbers are not converged and are not the paper's "

@@ -197,9 +197,10 @@ def compare(runs, est) -> list[Statement]:
     point = {k: _peak(runs[k], "pointing_deviation")[0] for k in ("strategy-a1", "strategy-a1a5", "strategy-a1a3a5a7")}
     a1, sym = point["strategy-a1"], max(point["strategy-a1a5"], point["strategy-a1a3a5a7"])
     out["pointing-order"] = (
-        "A1 {:.3g} deg, A1+A5 {:.3g} deg, four {:.3g} deg (peaks)".format(*(x * DEG for x in point.values())),
-        f"agree: the symmetric strategies' peaks are {sym / a1:.1g} of A1 alone's (symmetry cancels the "
-        f"reaction torque)." if sym < 0.1 * a1 else f"differ: the symmetric strategies reach {sym / a1:.2f} of A1 alone's.")
+        "A1 {:.3g} deg, A1+A5 {:.2g} deg, four {:.2g} deg (peaks)".format(*(x * DEG for x in point.values())),
+        (f"agree: the symmetric strategies' peaks are {'zero to round-off' if sym < 1e-9 * a1 else f'{sym / a1:.2g} of'} "
+         f"A1 alone's (the symmetric petals' reaction torques cancel)." if sym < 0.1 * a1 else
+         f"differ: the symmetric strategies reach {sym / a1:.2f} of A1 alone's."))
     z = {k: (_peak(runs[k], "mirror_center_displacement", xyz="z")[0], _peak(runs[k], "satellite_displacement", xyz="z")[0])
          for k in ("strategy-a1", "strategy-a1a5", "strategy-a1a3a5a7")}
     zm = [x[0] for x in z.values()]
@@ -208,6 +209,6 @@ def compare(runs, est) -> list[Statement]:
     out["z-order"] = (
         "mirror center {:.3f} / {:.3f} / {:.3f} mm, satellite {:.3f} / {:.3f} / {:.3f} mm (peak |z|, 1 / 2 / 4 petals)".format(
             *(x * MM for x in zm + zs)),
-        (f"agree: {zm[2] / zm[0]:.1f} times from one petal to four (momentum: the deploying petals' mass "
-         f"moves forward, the rest back)." if grows else "differ: not monotonic in the number of petals."))
+        (f"agree: {zm[2] / zm[0]:.1f} times from one petal to four (the centre of mass stays: the forward-folded "
+         f"petals' mass moves back, along -z, as they unfold, and the rest of the spacecraft forward)." if grows else "differ: not monotonic in the number of petals."))
     return [Statement(key, q, paper, *out[key]) for key, q, paper in STATEMENTS]
