@@ -7,7 +7,7 @@ sub-mirror as the nonlinear ANCF shell on the default mesh (``ancf``); every pet
 hybrid-coordinate body (``petals.Ak.method = "hcm"``) whose modes come from a twice finer petal
 mesh, the center an ANCF shell on the default mesh (``hcm``); and every sub-mirror, the center
 too (``center.method = "hcm"``), as a hybrid-coordinate body with modes from the twice finer
-mesh (``hcm-all``). Prints the wall time of each and the peak Q0 and JQ0 deformation and
+mesh (``hcm-all``), or from the default mesh itself (``hcm-all-default``, on request). Prints the wall time of each and the peak Q0 and JQ0 deformation and
 sub-mirror surface RMS of each.
 """
 from __future__ import annotations
@@ -45,7 +45,7 @@ def main(argv=None):
     ap.add_argument("--preset", default="all-petals")
     ap.add_argument("--t-end", type=float, default=10.0)
     ap.add_argument("--modes", type=int, default=12)
-    ap.add_argument("--only", default="ancf,hcm,hcm-all", help="comma-separated: ancf, hcm, hcm-all")
+    ap.add_argument("--only", default="ancf,hcm,hcm-all", help="comma-separated: ancf, hcm, hcm-all, hcm-all-default")
     ap.add_argument("--json", metavar="FILE")
     a = ap.parse_args(argv)
     base = get_preset(a.preset).updated({"simulation": {"t_end": a.t_end}, "optics": {"enabled": False}})
@@ -56,15 +56,17 @@ def main(argv=None):
     fine_center = {"center_n": 2 * m.center_n, "center_n_radial": 2 * m.center_n_radial,
                    "center_ratio": m.center_ratio ** 0.5}
     hcm_all = hcm.updated({"center": {"method": "hcm"}, "mesh": fine_center})
+    hcm_all_default = base.updated({"center": {"method": "hcm"}, "hcm": {"n_modes": a.modes},
+                                    "petals": {n: {"method": "hcm"} for n in PETALS}})
     out = {"preset": a.preset, "t_end": a.t_end, "n_modes": a.modes}
-    for k, sc in (("ancf", base), ("hcm", hcm), ("hcm-all", hcm_all)):
+    for k, sc in (("ancf", base), ("hcm", hcm), ("hcm-all", hcm_all), ("hcm-all-default", hcm_all_default)):
         if k in a.only.split(","):
             out[k] = peaks(sc)
-    for k in [k for k in ("ancf", "hcm", "hcm-all") if k in out]:
+    for k in [k for k in ("ancf", "hcm", "hcm-all", "hcm-all-default") if k in out]:
         r = out[k]
-        print(f"{k:7s} {r['status']}: {r['wall']:7.1f} s wall, {r['steps']} steps; peak Q0 "
+        print(f"{k:15s} {r['status']}: {r['wall']:7.1f} s wall, {r['steps']} steps; peak Q0 "
               f"{r['q0'] * 1e6:.2f} um, JQ0 {r['jq0'] * 1e6:.3f} um, surface RMS {r['rms'] * 1e6:.3f} um")
-    for k in [k for k in ("hcm", "hcm-all") if k in out and "ancf" in out]:
+    for k in [k for k in ("hcm", "hcm-all", "hcm-all-default") if k in out and "ancf" in out]:
         print(f"{k}: speed-up {out['ancf']['wall'] / out[k]['wall']:.2f}x; "
               + "; ".join(f"{q} {100 * (out[k][q] / out['ancf'][q] - 1):+.2f}%" for q in ("q0", "jq0", "rms")))
     if a.json:

@@ -189,17 +189,30 @@ def compare(runs, est) -> list[Statement]:
     m = {k.split("/")[1]: _peak(ds, "q0_deformation", petal="A1")[0] for k, ds in runs.items() if k.startswith("fig10/")}
     shell = m.get("ancf-shell", math.nan)
     plate, hcm = m.get("ancf-plate", math.nan) / shell - 1, m.get("hcm", math.nan) / shell - 1
+
+    def history_gap(key):
+        """Largest |Q0(method) - Q0(shell)| over the run, relative to the shell's peak."""
+        a, b = runs.get("fig10/ancf-shell"), runs.get(f"fig10/{key}")
+        if a is None or b is None:
+            return math.nan
+        qa, qb = (np.asarray(ds["q0_deformation"].sel(petal="A1").values, float) for ds in (a, b))
+        n = min(len(qa), len(qb))
+        return float(np.nanmax(np.abs(qa[:n] - qb[:n])) / shell)
     out["methods"] = (
         ", ".join(f"{k} {x * MM:.3f} mm" for k, x in m.items()) + " (peak |Q0|)",
         ("agree" if abs(plate) > 0.05 else "differ") + f": the plate's peak is {100 * plate:+.0f}% off the "
-        f"curved shell's (the flat petal, without its curvature, is another structure), the hybrid "
-        f"coordinate method's {100 * hcm:+.1f}%.")
+        f"curved shell's and its history {100 * history_gap('ancf-plate'):.0f}% of that peak (without its "
+        f"curvature the petal is softer and rings lower); the hybrid coordinate method's peak "
+        f"{100 * hcm:+.1f}%, its history within {100 * history_gap('hcm'):.1f}% of the peak (linear modes: "
+        f"no geometric stiffening, which a 9 mm deflection of a 0.33 m petal barely needs; where it "
+        f"parts first is the root's membrane response, e.g. the surface RMS).")
     point = {k: _peak(runs[k], "pointing_deviation")[0] for k in ("strategy-a1", "strategy-a1a5", "strategy-a1a3a5a7")}
     a1, sym = point["strategy-a1"], max(point["strategy-a1a5"], point["strategy-a1a3a5a7"])
     out["pointing-order"] = (
         "A1 {:.3g} deg, A1+A5 {:.2g} deg, four {:.2g} deg (peaks)".format(*(x * DEG for x in point.values())),
-        (f"agree: the symmetric strategies' peaks are {'zero to round-off' if sym < 1e-9 * a1 else f'{sym / a1:.2g} of'} "
-         f"A1 alone's (the symmetric petals' reaction torques cancel)." if sym < 0.1 * a1 else
+        (("agree: the symmetric strategies' pointing stays zero to round-off" if sym < 1e-9 * a1 else
+          f"agree: the symmetric strategies' peaks are {sym / a1:.2g} of A1 alone's")
+         + " (the symmetric petals' reaction torques cancel)." if sym < 0.1 * a1 else
          f"differ: the symmetric strategies reach {sym / a1:.2f} of A1 alone's."))
     z = {k: (_peak(runs[k], "mirror_center_displacement", xyz="z")[0], _peak(runs[k], "satellite_displacement", xyz="z")[0])
          for k in ("strategy-a1", "strategy-a1a5", "strategy-a1a3a5a7")}
