@@ -328,8 +328,9 @@ def _ritz_with_markers(element, interface, markers, modes):
         for i in nodes:
             pres[9 * i:9 * i + 9] = True
     free = ~pres
-    lu = spla.splu(K[free][:, free].tocsc())
-    U[:, free] = -lu.solve(np.asarray((K[free][:, pres] @ U[:, pres].T))).T
+    if free.any():                                   # else every node is on an interface
+        lu = spla.splu(K[free][:, free].tocsc())
+        U[:, free] = -lu.solve(np.asarray((K[free][:, pres] @ U[:, pres].T))).T
     B = np.vstack([modes, U])
     Mr, Kr = B @ (M @ B.T), B @ (K @ B.T)
     Mr, Kr = 0.5 * (Mr + Mr.T), 0.5 * (Kr + Kr.T)

@@ -54,14 +54,19 @@ def fig10(runs):
     return fig
 
 
-def fig11(runs):
+def _lines(runs, cases, name, ylabel, scale, **sel):
+    """One axis: variable ``name`` (selected by ``sel``) x ``scale`` of each ``(key, label)`` run."""
     fig, (ax,) = _figure()
-    for key, label in DRIVES:
+    for key, label in cases:
         ds = runs[key]
-        ax.plot(_t(ds), _v(ds, "opening_radius") * MM, label=label)
-    ax.set_ylabel("opening radius [mm]")
+        ax.plot(_t(ds), _v(ds, name, **sel) * scale, lw=0.9, label=label)
+    ax.set_ylabel(ylabel)
     ax.legend(fontsize=8)
     return fig
+
+
+def fig11(runs):
+    return _lines(runs, DRIVES, "opening_radius", "opening radius [mm]", MM)
 
 
 def _per_drive(runs, name, ylabel, scale, petal="A1"):
@@ -75,13 +80,7 @@ def _per_drive(runs, name, ylabel, scale, petal="A1"):
 
 
 def fig12(runs):
-    fig, (ax,) = _figure()
-    for key, label in DRIVES:
-        ds = runs[key]
-        ax.plot(_t(ds), _v(ds, "opening_rate", petal="A1") * DEG, lw=0.9, label=label)
-    ax.set_ylabel("angular velocity of A1 [deg/s]")
-    ax.legend(fontsize=8)
-    return fig
+    return _lines(runs, DRIVES, "opening_rate", "angular velocity of A1 [deg/s]", DEG, petal="A1")
 
 
 def fig13(runs):
@@ -148,13 +147,7 @@ def fig20(runs):
 
 
 def fig21(runs):
-    fig, (ax,) = _figure()
-    for key, label in STRATEGIES:
-        ds = runs[key]
-        ax.plot(_t(ds), _v(ds, "pointing_deviation") * DEG, label=label)
-    ax.set_ylabel("pointing angular deviation [deg]")
-    ax.legend(fontsize=8)
-    return fig
+    return _lines(runs, STRATEGIES, "pointing_deviation", "pointing angular deviation [deg]", DEG)
 
 
 def fig22(runs):
