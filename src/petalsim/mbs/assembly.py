@@ -169,9 +169,12 @@ class Assembly:
             for sh in self.shells:
                 sl = sh.sl
                 r[sl] += sh.M @ a[sl] + sh.force(q[sl], v[sl]) - sh.fg
+        gravity = self.g is not None and bool(np.any(self.g))
         for b in self.modal:
             g = b.gdofs
-            r[g] += b.residual(q[g], v[g], a[g]) - b.gravity_force(q[g], self.g)
+            r[g] += b.residual(q[g], v[g], a[g])
+            if gravity:
+                r[g] -= b.gravity_force(q[g], self.g)
         for f in self.forces:
             g = f.gdofs
             Q, _, _ = f.evaluate(q[g], v[g], t, False)

@@ -59,9 +59,13 @@ def _cross(a, b):
 
 
 def _bcross(a, b):
-    """Row-wise cross products of ``(B, 3)`` arrays."""
-    return np.stack([a[:, 1] * b[:, 2] - a[:, 2] * b[:, 1], a[:, 2] * b[:, 0] - a[:, 0] * b[:, 2],
-                     a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]], axis=1)
+    """Row-wise cross products of ``(B, 3)`` arrays (written into one array: np.stack and
+    np.cross cost more than the products for the residual's B = 1)."""
+    out = np.empty((a.shape[0], 3))
+    out[:, 0] = a[:, 1] * b[:, 2] - a[:, 2] * b[:, 1]
+    out[:, 1] = a[:, 2] * b[:, 0] - a[:, 0] * b[:, 2]
+    out[:, 2] = a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]
+    return out
 
 
 def _skew(v):
@@ -139,6 +143,11 @@ class ModalBody:
         self.X = (np.einsum("kci,lcj->klij", Phi, MsPhi) if self.n else np.zeros((0, 0, 3, 3)))
         self.M_ee = np.trace(self.X, axis1=2, axis2=3) if self.n else np.zeros((0, 0))
         self.K_cross = _axial(self.X) if self.n else np.zeros((0, 0, 3))   # [l, k] = int Phi_l x Phi_k
+        # the same arrays laid out for matrix products over eta (the residual's hot path)
+        k = self.n
+        self._X_l = np.ascontiguousarray(np.swapaxes(self.X, 0, 1).reshape(k, 9 * k)) if k else np.zeros((0, 0))
+        self._B_sym = (self.B + np.swapaxes(self.B, 1, 2)).reshape(k, 9)
+        self._B_t = np.swapaxes(self.B, 1, 2)
 
     # ------------------------------------------------------------------ kinematics
     def marker_maps(self, nodes):
@@ -179,10 +188,12 @@ class ModalBody:
         """``S (B, 3)``, ``J (B, 3, 3)``, ``P (B, k, 3, 3)``, ``M_we (B, k, 3)`` at modal
         coordinates ``eta (B, k)`` (see the module docstring)."""
         S = self.s0 + eta @ self.S_phi.T
-        U = (self.U0 + np.einsum("bk,kij->bij", eta, self.B + np.swapaxes(self.B, 1, 2))
-             + np.einsum("bk,bl,klij->bij", eta, eta, self.X))
+        B, k = eta.shape
+        Pe = (eta @ self._X_l).reshape(B, k, 3, 3)          # sum_l eta_l X[k, l]
+        P = self._B_t[None] + Pe                            # Phi_k^T M_s C
+        U = (self.U0 + (eta @ self._B_sym).reshape(B, 3, 3)
+             + np.einsum("bk,bkij->bij", eta, Pe))          # + sum_kl eta_k eta_l X[k, l]
         J = np.trace(U, axis1=1, axis2=2)[:, None, None] * np.eye(3) - U
-        P = np.swapaxes(self.B, 1, 2)[None] + np.einsum("bl,klij->bkij", eta, self.X)   # Phi_k^T M_s C
         return S, J, P, _axial(np.swapaxes(P, 2, 3))
 
     def mass_matrix(self, x):
@@ -373,62 +384,52 @@ class ModalWeld(DenseConstraint):
         d = Af0.T @ Ab0                                   # columns: the body's axes in the frame
         self.d = [d[:, j] for j in range(3)]
         self.D = [-_skew(self.d[j]) @ Theta for j in range(3)]
-        self.P = P
-        self.Te = np.stack([rotate_hessian_tensor(e) for e in np.eye(3)])      # (3, 3, 4, 4)
-        self.Ts_b = rotate_hessian_tensor(self.s_b)
-        self.Tb = [rotate_hessian_tensor(e) for e in np.eye(3)]
-
-    def _frame_vec(self, x, c, L, second):
-        """Jet of ``A_f(p) (c + L eta)`` over the local coordinates (frame at 7, eta at 14)."""
-        from .jet import Jet
-        n = len(self.gdofs)
-        p, eta = x[10:14], x[14:]
-        u = c + L @ eta
-        Tu = np.einsum("k,kabc->abc", u, self.Te)         # (3, 4, 4)
-        Jp = Tu @ p                                       # (3, 4)
-        jac = np.zeros((3, n))
-        jac[:, 10:14] = Jp
-        A = rotation_matrix(p)
-        jac[:, 14:] = A @ L
-        h = None
-        if second:
-            h = np.zeros((3, n, n))
-            h[:, 10:14, 10:14] = Tu
-            TLp = np.einsum("kj,kabc,c->abj", L, self.Te, p)     # (3, 4, m)
-            h[:, 10:14, 14:] = TLp
-            h[:, 14:, 10:14] = np.swapaxes(TLp, 1, 2)
-        return Jet(0.5 * (Jp @ p), jac, h, second)
-
-    def _body_vec(self, x, s, T, with_r, second):
-        from .jet import Jet
-        n = len(self.gdofs)
-        p = x[3:7]
-        Jp = T @ p
-        jac = np.zeros((3, n))
-        jac[:, 3:7] = Jp
-        val = 0.5 * (Jp @ p)
-        if with_r:
-            val = val + x[:3]
-            jac[0, 0], jac[1, 1], jac[2, 2] = 1.0, 1.0, 1.0
-        h = None
-        if second:
-            h = np.zeros((3, n, n))
-            h[:, 3:7, 3:7] = T
-        return Jet(val, jac, h, second)
+        # the four carried vectors: the marker point, then the body's three axes in the frame
+        self.C = np.stack([self.c] + self.d)                               # (4, 3)
+        self.L = np.stack([P] + self.D)                                    # (4, 3, n_m)
+        self.Te = np.stack([rotate_hessian_tensor(e) for e in np.eye(3)])  # (3, 3, 4, 4)
+        self.Tb = np.stack([rotate_hessian_tensor(v) for v in (self.s_b, *np.eye(3))])   # (4, 3, 4, 4)
+        self.n_loc = len(self.gdofs)
 
     def jet(self, x, t, second):
-        from .jet import Jet, concat, dot
-        n = len(self.gdofs)
-        xb = self._body_vec(x, self.s_b, self.Ts_b, True, second)
-        xf = self._frame_vec(x, self.c, self.P, second)
-        xf = Jet(xf.val + x[7:10], xf.jac.copy(), xf.hess, second)
-        xf.jac[0, 7], xf.jac[1, 8], xf.jac[2, 9] = 1.0, 1.0, 1.0
-        eqs = [xb - xf]
-        for i, j in ((0, 1), (1, 2), (2, 0)):
-            b = self._body_vec(x, None, self.Tb[i], False, second)
-            m = self._frame_vec(x, self.d[j], self.D[j], second)
-            eqs.append(dot(b, m))
-        return concat(eqs)
+        """The six equations' values, Jacobian and (``second``) Hessians over the local
+        coordinates (body 0:7, frame 7:14, eta 14:), all four carried vectors of each side at once."""
+        from .jet import Jet
+        n = self.n_loc
+        pb, pf, eta = x[3:7], x[10:14], x[14:]
+        Jb = self.Tb @ pb                                       # (4, 3, 4): d(A_b s)/dp
+        vb = 0.5 * (Jb @ pb)
+        vb[0] += x[:3]
+        U = self.C + self.L @ eta                               # (4, 3)
+        Tu = np.einsum("vk,kabc->vabc", U, self.Te)             # (4, 3, 4, 4)
+        Jf = Tu @ pf
+        vf = 0.5 * (Jf @ pf)
+        vf[0] += x[7:10]
+        jb = np.zeros((4, 3, n))
+        jb[:, :, 3:7] = Jb
+        jb[0, :, :3] = np.eye(3)
+        jf = np.zeros((4, 3, n))
+        jf[:, :, 10:14] = Jf
+        jf[:, :, 14:] = np.einsum("ij,vjm->vim", rotation_matrix(pf), self.L)
+        jf[0, :, 7:10] = np.eye(3)
+        pairs = ((1, 2), (2, 3), (3, 1))
+        val = np.concatenate([vb[0] - vf[0], [vb[i] @ vf[j] for i, j in pairs]])
+        jac = np.vstack([jb[0] - jf[0]] + [vb[i] @ jf[j] + vf[j] @ jb[i] for i, j in pairs])
+        hess = None
+        if second:
+            hb = np.zeros((4, 3, n, n))
+            hb[:, :, 3:7, 3:7] = self.Tb
+            hf = np.zeros((4, 3, n, n))
+            hf[:, :, 10:14, 10:14] = Tu
+            cross = np.einsum("vkm,kabc,c->vabm", self.L, self.Te, pf)     # (4, 3, 4, n_m)
+            hf[:, :, 10:14, 14:] = cross
+            hf[:, :, 14:, 10:14] = np.swapaxes(cross, 2, 3)
+            hess = np.empty((6, n, n))
+            hess[:3] = hb[0] - hf[0]
+            for r, (i, j) in enumerate(pairs):
+                t_ = jb[i].T @ jf[j]
+                hess[3 + r] = t_ + t_.T + np.einsum("a,anm->nm", vb[i], hf[j]) + np.einsum("a,anm->nm", vf[j], hb[i])
+        return Jet(val, jac, hess, second)
 
 
 def frame_pose(R, A) -> np.ndarray:
