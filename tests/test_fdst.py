@@ -24,7 +24,7 @@ def _run(preset, t_end, dt, **extra):
 
 def test_stiff_petal_on_elastic_hinge_follows_rigid_body_ode():
     """I theta'' + c theta' + K theta = 0 (theta still to go), I from the exact petal geometry by
-    direct quadrature (0.01336 kg m^2, mass 0.293 kg as fdst-model.md states): within 1% of the
+    direct quadrature (0.01336 kg m^2, mass 0.293 kg as docs/model.md states): within 1% of the
     fold angle over 0.3 s with a laminate 4x stiffer than T300/5208 (same density; stiffer
     laminates hit a Newton round-off limit of the index-3 scheme at the hinge-release impulse)."""
     s = 4.0

@@ -26,7 +26,7 @@ from petalsim.materials import OrthotropicPly, T300_5208, isotropic_ply, strain_
 from petalsim.units import DEG
 
 PLY = T300_5208
-T = 0.125e-3  # ply thickness of the F-DST laminate [m] (fdst-model.md)
+T = 0.125e-3  # ply thickness of the F-DST laminate [m] (docs/model.md)
 Q = PLY.reduced_stiffness()
 Q11, Q22, Q12, Q66 = Q[0, 0], Q[1, 1], Q[0, 1], Q[2, 2]
 
@@ -171,7 +171,7 @@ def test_isotropic_laminate_abd_and_mass():
 
 
 def test_fdst_laminate_mass_and_interfaces():
-    # fdst-model.md: 16 plies x 0.125 mm, 1650 kg/m^3 -> h = 2 mm, 3.3 kg/m^2.
+    # docs/model.md: 16 plies x 0.125 mm, 1650 kg/m^3 -> h = 2 mm, 3.3 kg/m^2.
     lam = stack([90.0] * 16)
     assert lam.thickness == pytest.approx(2.0e-3, rel=1e-14)
     assert lam.areal_density == pytest.approx(3.3, rel=1e-14)

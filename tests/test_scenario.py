@@ -1,6 +1,6 @@
 """Tests of petalsim.fdst.scenario (schema, units, validation, TOML round trip) and fdst.presets.
 
-The defaults are checked against ../shared/reference/fdst-model.md (the paper's values and the
+The defaults are checked against docs/model.md (the paper's values and the
 documented assumptions).
 """
 from __future__ import annotations
@@ -21,7 +21,7 @@ from petalsim.fdst.scenario import (PETALS, MeshSpec, Scenario, format_schema, l
 DEG = math.pi / 180.0
 
 
-# ---- defaults are the model of fdst-model.md (SI inside) ----------------------------------
+# ---- defaults are the model of docs/model.md (SI inside) ----------------------------------
 def test_defaults_are_the_fdst_model_in_si():
     s = Scenario()
     g, m, lam = s.geometry, s.mass, s.laminate
