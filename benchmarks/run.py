@@ -118,7 +118,7 @@ def _fmt(x):
 
 
 # ---------------------------------------------------------------------------------------- telescope
-def _telescope_run(preset, t_end, dt=None, rho_inf=None, keep=False):
+def _telescope_run(preset, t_end, dt=None, rho_inf=None, keep=False, label=None, overrides=None):
     from petalsim.fdst.presets import get_preset
     from petalsim.fdst.run import run_scenario
     sim = {"t_end": t_end}
@@ -127,6 +127,8 @@ def _telescope_run(preset, t_end, dt=None, rho_inf=None, keep=False):
     if rho_inf is not None:
         sim["rho_inf"] = rho_inf
     sc = get_preset(preset).updated({"simulation": sim, "output": {"vtu_every": 0, "every": 10}})
+    if overrides:
+        sc = sc.updated(overrides)
     dt = sc.simulation.dt
     every = max(1, int(round(0.01 / dt)))
     sc = sc.updated({"output": {"every": every}})
@@ -139,9 +141,11 @@ def _telescope_run(preset, t_end, dt=None, rho_inf=None, keep=False):
     t0 = time.perf_counter()
     s = run_scenario(sc, on_output=on)
     wall = time.perf_counter() - t0
-    out = {"preset": preset, "t_end": t_end, "dt": dt, "rho_inf": sc.simulation.rho_inf,
+    n = max(1, s.n_steps)
+    out = {"preset": preset, "case": label or preset, "t_end": t_end, "dt": dt, "rho_inf": sc.simulation.rho_inf,
            "status": s.status, "steps": s.n_steps, "wall": wall, "real_time_factor": t_end / wall,
-           "per_step_ms": 1e3 * wall / max(1, s.n_steps)}
+           "per_step_ms": 1e3 * wall / n, "newton_per_step": s.stats.get("n_newton", 0) / n,
+           "factorizations_per_step": s.stats.get("n_factorizations", 0) / n}
     if keep:
         out["_frames"] = frames
     return out
@@ -175,15 +179,32 @@ def bench_telescope(quick):
     fast["accuracy_vs_1ms"] = _compare(base, fast)
     runs.append(fast)
     print(f"  all-petals dt={FAST_DT * 1e3:g} ms: {fast['wall']:.2f} s", flush=True)
+    adaptive = _telescope_run("all-petals", t_end, keep=True, label="all-petals adaptive",
+                              overrides={"simulation": {"step_control": "adaptive", "tolerance": 1e-6}})
+    adaptive["accuracy_vs_1ms"] = _compare(base, adaptive)
+    runs.append(adaptive)
+    print(f"  all-petals adaptive (tol 1e-6): {adaptive['wall']:.2f} s", flush=True)
+    from petalsim.fdst.names import PETALS
+    hybrid = _telescope_run("all-petals", t_end, keep=True, label="all-petals hcm",
+                            overrides={"center": {"method": "hcm"},
+                                       "petals": {n: {"method": "hcm"} for n in PETALS}})
+    hybrid["accuracy_vs_1ms"] = _compare(base, hybrid)
+    runs.append(hybrid)
+    print(f"  all-petals, every sub-mirror hcm: {hybrid['wall']:.2f} s", flush=True)
     runs.append(_telescope_run("elastic-hinge", t_end))
     for r in runs:
         r.pop("_frames", None)
     print(f"\ntelescope ({t_end:g} s simulated, default mesh)")
-    print(f"{'preset':14s} {'dt [ms]':>8s} {'status':>10s} {'steps':>6s} {'wall [s]':>9s} "
-          f"{'ms/step':>8s} {'real-time factor':>17s}")
+    print(f"{'case':20s} {'dt [ms]':>8s} {'status':>10s} {'steps':>6s} {'wall [s]':>9s} "
+          f"{'ms/step':>8s} {'Newton/step':>12s} {'LU/step':>8s} {'real-time factor':>17s}")
     for r in runs:
-        print(f"{r['preset']:14s} {1e3 * r['dt']:8.3g} {r['status']:>10s} {r['steps']:6d} {r['wall']:9.2f} "
-              f"{r['per_step_ms']:8.2f} {r['real_time_factor']:17.3f}")
+        print(f"{r['case']:20s} {1e3 * r['dt']:8.3g} {r['status']:>10s} {r['steps']:6d} {r['wall']:9.2f} "
+              f"{r['per_step_ms']:8.2f} {r['newton_per_step']:12.2f} {r['factorizations_per_step']:8.3f} "
+              f"{r['real_time_factor']:17.3f}")
+    for r in (adaptive, hybrid):
+        acc = r["accuracy_vs_1ms"]
+        print(f"{r['case']} against fixed 1 ms: Q0 deformation within {acc['q0_deformation_max_diff_m']:.2e} m "
+              f"({100 * acc['q0_deformation_rel_diff']:.2f}% of its peak {acc['q0_deformation_max_m']:.2e} m)")
     acc = fast["accuracy_vs_1ms"]
     print(f"dt = {FAST_DT * 1e3:g} ms against 1 ms: hinge angles within {acc['hinge_angle_max_diff_deg']:.2e} deg, "
           f"Q0 deformation within {acc['q0_deformation_max_diff_m']:.2e} m "
