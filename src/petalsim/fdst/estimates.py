@@ -38,7 +38,7 @@ from scipy.linalg import expm
 from ..elements.kirchhoff import KirchhoffShell
 from ..mbs.forces import release_ramp
 from ..shell_model import ShellModel
-from .model import build_geometry, build_laminate
+from .model import build_geometry, build_laminate, shell_options
 from .names import PETALS
 from .scenario import Scenario, servo_motion
 
@@ -72,8 +72,7 @@ def petal_on_bracket(sc: Scenario, petal: str = "A1") -> PetalOnBracket:
     """The quantities of :class:`PetalOnBracket` for ``petal`` of ``sc`` (its mesh and laminate)."""
     k = PETALS.index(petal)
     geo = build_geometry(sc)
-    el = KirchhoffShell(geo.petal_mesh(k), build_laminate(sc), quadrature=sc.mesh.quadrature,
-                        membrane=sc.mesh.membrane, stabilization=sc.mesh.membrane_stabilization)
+    el = KirchhoffShell(geo.petal_mesh(k), build_laminate(sc), **shell_options(sc))
     model = ShellModel.from_element(el)
     model.clamp(geo.hinge_edge_nodes(k)[1])
     p0, p1 = geo.hinge_points(k)

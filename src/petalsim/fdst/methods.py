@@ -47,7 +47,13 @@ def compare(scenario="method-comparison", methods=METHODS, *, petal: str = "A1",
 
 
 def plot_q0_by_method(runs: dict, path, petal: str = "A1") -> Path:
-    """Q0 deformation of ``petal`` [mm] over time [s], one line per method."""
+    """Q0 deformation of ``petal`` [mm] over time [s], one line per method, written to ``path``."""
+    q0_by_method_figure(runs, petal).savefig(path, dpi=110)
+    return Path(path)
+
+
+def q0_by_method_figure(runs: dict, petal: str = "A1"):
+    """The figure of :func:`plot_q0_by_method` (``runs``: ``{method: Dataset}``)."""
     from matplotlib.figure import Figure
     fig = Figure(figsize=(7.5, 4.2), layout="constrained")
     ax = fig.add_subplot()
@@ -59,5 +65,4 @@ def plot_q0_by_method(runs: dict, path, petal: str = "A1") -> Path:
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=8)
     fig.suptitle("Deformation of Q0 by three methods (paper Fig. 10)", fontsize=10)
-    fig.savefig(path, dpi=110)
-    return Path(path)
+    return fig

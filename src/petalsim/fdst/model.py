@@ -86,12 +86,17 @@ def spacecraft_inertia(sc: Scenario, geo: MirrorGeometry | None = None):
     return M, zc, J, z_sat
 
 
+def shell_options(sc: Scenario) -> dict:
+    """The scenario's element options (``KirchhoffShell`` keywords: quadrature, membrane strains)."""
+    return dict(quadrature=sc.mesh.quadrature, membrane=sc.mesh.membrane,
+                stabilization=sc.mesh.membrane_stabilization)
+
+
 def build_model(sc: Scenario) -> FdstModel:
     geo = build_geometry(sc)
     system = System(gravity=None)
     beta = sc.laminate.structural_damping
-    shell = dict(quadrature=sc.mesh.quadrature, membrane=sc.mesh.membrane,
-                 stabilization=sc.mesh.membrane_stabilization)
+    shell = shell_options(sc)
     center_lam = build_laminate(sc)
     cmesh = geo.center_mesh
     ref_angle = sc.laminate.center_reference_angle
@@ -135,13 +140,12 @@ def build_model(sc: Scenario) -> FdstModel:
         joints.append(joint)
         brackets.append(bracket)
         _add_drive(system, sc, joint, spec, fold[k])
-    if modal_center:
-        pass                                   # clamped on its frame (the hub) by its modes
-    elif sc.support == "center-fixed":
-        system.fix(center, nodes=geo.hub_nodes, dofs="all", name="hub_clamp")
-    else:
-        spacecraft, sat_offset = add_spacecraft()
-        system.attach(center, spacecraft, geo.hub_nodes, name="hub_bond")
+    if not modal_center:                       # (a modal center is clamped on its frame, the hub)
+        if sc.support == "center-fixed":
+            system.fix(center, nodes=geo.hub_nodes, dofs="all", name="hub_clamp")
+        else:
+            spacecraft, sat_offset = add_spacecraft()
+            system.attach(center, spacecraft, geo.hub_nodes, name="hub_bond")
     return FdstModel(sc, geo, system, center, petals, joints, spacecraft, sat_offset, fold, fwd,
                      brackets, elements)
 

@@ -47,6 +47,7 @@ class Assembly:
         self.group = RigidGroup(rigid) if rigid else None
         self.shells = [ShellBlock(b, self.g) for b in system._bodies if b.kind == "shell"]
         self.modal = [b for b in system._bodies if b.kind == "modal"]
+        self._modal_gravity = self.g is not None and bool(np.any(self.g))
         self.forces = list(system._forces)
         cons = ([Normalization(self.group)] if self.group is not None else []) + list(system._constraints)
         for f in self.forces:
@@ -169,11 +170,10 @@ class Assembly:
             for sh in self.shells:
                 sl = sh.sl
                 r[sl] += sh.M @ a[sl] + sh.force(q[sl], v[sl]) - sh.fg
-        gravity = self.g is not None and bool(np.any(self.g))
         for b in self.modal:
             g = b.gdofs
             r[g] += b.residual(q[g], v[g], a[g])
-            if gravity:
+            if self._modal_gravity:
                 r[g] -= b.gravity_force(q[g], self.g)
         for f in self.forces:
             g = f.gdofs

@@ -312,14 +312,10 @@ def _ritz_with_markers(element, interface, markers, modes):
     centroid) of each marker's nodes: ``(omega^2 (k,), shapes (k, n_dof))``, mass normalized."""
     import scipy.linalg as sla
     import scipy.sparse.linalg as spla
-    n_dof = element.n_dof
     q = np.asarray(element.q_ref, float).reshape(-1, 3, 3)       # node, (r, r_u, r_v), xyz
     _, K = element.internal_force_and_tangent(element.q_ref)
     K = sp.csr_matrix(K)
     M = sp.csr_matrix(element.mass_matrix)
-    fixed = np.zeros(n_dof, dtype=bool)
-    for i in interface:
-        fixed[9 * i:9 * i + 9] = True
     shapes = []
     for nodes in markers:
         nodes = np.asarray(nodes, dtype=np.int64)
@@ -334,10 +330,9 @@ def _ritz_with_markers(element, interface, markers, modes):
                 u[nodes, 1:] = np.cross(e, q[nodes, 1:])
             shapes.append(u.ravel())
     U = np.array(shapes)                                             # (6 m, n_dof): prescribed parts
-    pres = fixed.copy()
-    for nodes in markers:
-        for i in nodes:
-            pres[9 * i:9 * i + 9] = True
+    pres = np.zeros((q.shape[0], 9), dtype=bool)        # prescribed: every interface's coordinates
+    pres[np.concatenate([np.asarray(interface, dtype=np.int64)] + [np.asarray(m, dtype=np.int64) for m in markers])] = True
+    pres = pres.ravel()
     free = ~pres
     if free.any():                                   # else every node is on an interface
         lu = spla.splu(K[free][:, free].tocsc())
@@ -373,22 +368,19 @@ class ModalWeld(DenseConstraint):
         super().__init__(name)
         self.m = 6
         fr = modal.frame
-        self.c, P, Theta = modal.marker_maps(nodes)
+        c, P, Theta = modal.marker_maps(nodes)
         nm = modal.n
         self.gdofs = np.r_[body.dofs(), fr.dofs(), modal.offset + np.arange(nm)].astype(np.int64)
         self.length_rows = np.array([True] * 3 + [False] * 3)
         self._set_dense_pattern()
         Ab0, Af0 = rotation_matrix(body.p0), rotation_matrix(fr.p0)
-        marker0 = fr.r0 + Af0 @ self.c
-        self.s_b = Ab0.T @ (marker0 - body.r0)
-        d = Af0.T @ Ab0                                   # columns: the body's axes in the frame
-        self.d = [d[:, j] for j in range(3)]
-        self.D = [-_skew(self.d[j]) @ Theta for j in range(3)]
+        s_b = Ab0.T @ (fr.r0 + Af0 @ c - body.r0)          # the marker in the body
+        d = (Af0.T @ Ab0).T                                 # rows: the body's axes in the frame
         # the four carried vectors: the marker point, then the body's three axes in the frame
-        self.C = np.stack([self.c] + self.d)                               # (4, 3)
-        self.L = np.stack([P] + self.D)                                    # (4, 3, n_m)
+        self.C = np.vstack([c, d])                                         # (4, 3)
+        self.L = np.stack([P] + [-_skew(dj) @ Theta for dj in d])          # (4, 3, n_m)
         self.Te = np.stack([rotate_hessian_tensor(e) for e in np.eye(3)])  # (3, 3, 4, 4)
-        self.Tb = np.stack([rotate_hessian_tensor(v) for v in (self.s_b, *np.eye(3))])   # (4, 3, 4, 4)
+        self.Tb = np.stack([rotate_hessian_tensor(v) for v in (s_b, *np.eye(3))])   # (4, 3, 4, 4)
         self.n_loc = len(self.gdofs)
 
     def jet(self, x, t, second):

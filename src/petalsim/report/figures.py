@@ -10,8 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 from .. import units
-from ..fdst.methods import LABELS as METHOD_LABELS
-from ..fdst.methods import METHODS
+from ..fdst.methods import METHODS, q0_by_method_figure
 
 __all__ = ["FIGURES", "STRATEGIES", "DRIVES"]
 
@@ -44,14 +43,13 @@ def _v(ds, name, **sel):
 
 
 def fig10(runs):
-    fig, (ax,) = _figure()
-    for m in METHODS:
-        ds = runs.get(f"fig10/{m}")
-        if ds is not None:
-            ax.plot(_t(ds), _v(ds, "q0_deformation", petal="A1") * MM, lw=1.0, label=METHOD_LABELS[m])
-    ax.set_ylabel("z-deformation of Q0 [mm]")
-    ax.legend(fontsize=8)
-    return fig
+    return q0_by_method_figure({m: runs[f"fig10/{m}"] for m in METHODS if f"fig10/{m}" in runs})
+
+
+def _columns(ax, ds, values, labels, lw=0.9):
+    """One line per column of ``values (n_time, k)`` of run ``ds``, labelled ``labels``."""
+    for j, label in enumerate(labels):
+        ax.plot(_t(ds), values[:, j], lw=lw, label=label)
 
 
 def _lines(runs, cases, name, ylabel, scale, **sel):
@@ -111,9 +109,7 @@ def fig17(runs):
     fig, axes = _figure(3, 2.3)
     for ax, (key, label) in zip(axes, STRATEGIES):
         ds = runs[key]
-        F = _v(ds, "center_force")
-        for j, c in enumerate("xyz"):
-            ax.plot(_t(ds), F[:, j], lw=0.9, label=f"F{c}")
+        _columns(ax, ds, _v(ds, "center_force"), ["Fx", "Fy", "Fz"])
         ax.set_ylabel("force [N]")
         ax.set_title(f"{label}: mirror on the hub = resultant on the satellite body", fontsize=9)
     axes[0].legend(fontsize=8, ncol=3)
@@ -125,9 +121,7 @@ def _displacements(runs, key, label):
     ds = runs[key]
     for ax, name, what in zip(axes, ("mirror_center_displacement", "satellite_displacement"),
                               ("primary mirror center", "satellite body center")):
-        d = _v(ds, name) * MM
-        for j, c in enumerate("xyz"):
-            ax.plot(_t(ds), d[:, j], lw=0.9, label=c)
+        _columns(ax, ds, _v(ds, name) * MM, "xyz")
         ax.set_ylabel("displacement [mm]")
         ax.set_title(f"{what} ({label} deploying)", fontsize=9)
     axes[0].legend(fontsize=8, ncol=3)
@@ -167,9 +161,7 @@ def fig23(runs):
     fig, axes = _figure(3, 2.3)
     for ax, (key, label) in zip(axes, STRATEGIES):
         ds = runs[key]
-        z = _v(ds, "hinge_z_displacement") * MM
-        for j, p in enumerate(ds["petal"].values):
-            ax.plot(_t(ds), z[:, j], lw=0.8, label=str(p))
+        _columns(ax, ds, _v(ds, "hinge_z_displacement") * MM, [str(p) for p in ds["petal"].values], lw=0.8)
         ax.set_ylabel("z [mm]")
         ax.set_title(f"hinge joints, {label} deploying", fontsize=9)
     axes[0].legend(fontsize=7, ncol=8)

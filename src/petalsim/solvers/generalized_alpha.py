@@ -445,8 +445,9 @@ class Integrator:
         return rec
 
     def _try(self, st, h):
-        """One step attempt of size ``h``: ``("ok", new, it, nf, phi)``, ``("event", fraction)``
-        (a latch crossed inside the step) or ``("failed", status, reason)``."""
+        """One step attempt of size ``h``: ``("ok", new, it, nf, phi)``, ``("event", fraction,
+        new, it, nf, phi)`` (a latch crossed inside the step at ``fraction`` of it) or
+        ``("failed", status, reason)``."""
         try:
             new, it, nf, phi = self.step(st, h)
         except (_StepFailure, SingularMatrixError) as exc:
@@ -535,7 +536,7 @@ class Integrator:
         ``h^2 |beta - 1/6| (q''_{n+1} - q''_n)`` (Zienkiewicz & Xie 1991), RMS over the
         coordinates weighted by ``tol * coordinate_scale``."""
         b = self.scheme.coefficients[3]
-        e = (h * h * abs(b - 1.0 / 6.0)) * (new.acc - st.acc) / (self.control.tol * self.scale)
+        e = (h * h * abs(b - 1.0 / 6.0)) * (new.acc - st.acc) * self._inv_tol
         return float(np.sqrt(np.mean(e * e))) if e.size else 0.0
 
     def _loop_adaptive(self, buf, st, t_end, dt, output_every):
@@ -543,6 +544,7 @@ class Integrator:
         equal steps (so the step, and with it the LU factors, changes only between intervals);
         a step whose error estimate exceeds the tolerance is retaken smaller."""
         ctl = self.control
+        self._inv_tol = 1.0 / (ctl.tol * self.scale)           # the error's weights (see _error)
         H = dt * output_every
         h_max = min(H, ctl.h_max) if ctl.h_max is not None else H
         h_min = dt / 2.0 ** self.newton.max_step_cuts

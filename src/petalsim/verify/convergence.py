@@ -28,9 +28,7 @@ import math
 import time
 from dataclasses import asdict, dataclass
 
-import numpy as np
 
-from .. import mesh as meshes
 from ..fdst import mesh as fmesh
 from ..laminate import Laminate
 from ..fdst.scenario import Scenario
@@ -106,8 +104,8 @@ def refined_mesh_spec(sc: Scenario, level: int) -> dict:
 
 
 def _shell(sc: Scenario) -> dict:
-    return dict(quadrature=sc.mesh.quadrature, membrane=sc.mesh.membrane,
-                stabilization=sc.mesh.membrane_stabilization)
+    from ..fdst.model import shell_options
+    return shell_options(sc)
 
 
 def clamped_petal(sc: Scenario | None = None, levels=LEVELS) -> list[ConvergenceRow]:
