@@ -1,6 +1,7 @@
 """Runs are reproducible bit for bit when the Newton reuse decisions count work instead of
 measuring wall time (``NewtonOptions.factorization_cost``), whatever the thread count and after a
-TOML round trip of the scenario."""
+TOML round trip of the scenario (with SuperLU: PARDISO is reproducible at a given thread count,
+and agrees across thread counts to 1e-10, tests/test_linear_solvers.py)."""
 import numpy as np
 import pytest
 
@@ -17,7 +18,7 @@ def _history(sc, n_threads):
     rows = []
     threads.set_threads(n_threads)
     try:
-        res = run_scenario(sc, newton=NewtonOptions(factorization_cost=30.0),
+        res = run_scenario(sc, newton=NewtonOptions(factorization_cost=30.0, linear_solver="superlu"),
                            on_output=lambda f: rows.append(np.concatenate(
                                [np.ravel(f.values[k]) for k in ("opening_angle", "q0_deformation",
                                                                  "jq0_deformation")])))

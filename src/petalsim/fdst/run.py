@@ -83,7 +83,8 @@ def run_scenario(scenario, *, on_output=None, should_stop=None, newton: NewtonOp
     obs = FdstObserver(model)
     sim, out = scenario.simulation, scenario.output
     control = StepControl(sim.tolerance) if sim.step_control == "adaptive" else None
-    integ = Integrator(problem, GeneralizedAlpha(sim.rho_inf), newton or NewtonOptions(), control)
+    newton = newton or NewtonOptions(linear_solver=sim.linear_solver)
+    integ = Integrator(problem, GeneralizedAlpha(sim.rho_inf), newton, control)
     n_frames = [0]
     last = {}
     map_times = sorted(scenario.optics.map_times)
@@ -178,7 +179,12 @@ class _ModesSchedule:
 def build_checked(sc):
     """:func:`~petalsim.fdst.model.build_model`, with a model the scenario's numbers cannot build
     (e.g. a mesh element too distorted for the shell element) reported as an InputError naming
-    the fields that shape the meshes."""
+    the fields that shape the meshes; a linear solver that is not installed is reported first."""
+    from ..solvers.linalg import resolve_linear_solver
+    try:
+        resolve_linear_solver(sc.simulation.linear_solver)
+    except InputError as exc:
+        raise InputError(f"simulation.{exc}") from None
     try:
         return build_model(sc)
     except InputError as exc:

@@ -288,6 +288,8 @@ class Simulation:
                               doc="fixed: every step dt (halved where Newton fails); adaptive: steps from a local error estimate, dt the first, at most the output interval (output.every x dt)")
     tolerance: float = param(1e-6, unit="1", check=POSITIVE,
                              doc="adaptive steps: local error per step, relative to the mirror's size for positions and to 1 for slopes (RMS over the coordinates)")
+    linear_solver: str = param("auto", check=Choice(("auto", "superlu", "pardiso")),
+                               doc="sparse LU of the Newton matrix: auto = pardiso when petalsim[pardiso] is installed, else superlu (they agree to the Newton tolerance)")
 
     def _check(self, path):
         if self.dt > self.t_end:

@@ -80,7 +80,7 @@ import time
 import numpy as np
 
 from ..errors import ConvergenceError
-from .linalg import Factorization, SingularMatrixError
+from .linalg import SingularMatrixError, factorize, resolve_linear_solver
 from .options import GeneralizedAlpha, NewtonOptions, StepControl, check_run_arguments
 from .record import IntegrationRecord, Problem, State, StepInfo, _Buffers
 from .status import Status
@@ -117,6 +117,7 @@ class Integrator:
         self.phi_w = newton.phi_tol * np.asarray(problem.constraint_scale, dtype=float)
         self.s = float(problem.mass_scale)
         self._L = float(np.max(self.scale)) if self.n else 1.0
+        self.linear_solver = resolve_linear_solver(newton.linear_solver)
         self._lu = None
         self._lu_key = None
         self._need_refactor = True
@@ -152,12 +153,17 @@ class Integrator:
         A = self.p.iteration_matrix(t, q, v, a, lam, c_m, c_c, c_k, self.s)
         if not np.all(np.isfinite(A.data)):
             raise _StepFailure("iteration matrix is not finite", Status.NONFINITE)
-        self._lu = Factorization(A)
+        previous, self._lu = self._lu, None
+        self._lu = factorize(A, self.linear_solver, previous)
         self._lu_key = key
         self._need_refactor = False
         self.stats["n_factorizations"] += 1
         dt = self._clock() - t0
         self._t_fact = 0.7 * self._t_fact + 0.3 * dt if self._t_fact else dt
+
+    def _factorize(self, A):
+        """Factors of a matrix apart from the Newton iteration's (initial conditions, projections)."""
+        return factorize(A, self.linear_solver)
 
     def _weights(self, q):
         return self.newton.tol * np.maximum(self.scale, np.abs(q))
@@ -190,13 +196,13 @@ class Integrator:
                 _, phi = self._residual(t, q, v, zero_n, zero_m)
                 if self._phi_err(phi, inactive) <= 1.0:
                     break
-                A = Factorization(self.p.iteration_matrix(t, q, v, zero_n, zero_m, 1.0, 0.0, 0.0, s))
+                A = self._factorize(self.p.iteration_matrix(t, q, v, zero_n, zero_m, 1.0, 0.0, 0.0, s))
                 rhs = np.concatenate([zero_n, -s * phi])
                 rhs[n:][inactive] = 0.0
                 q += A.solve(rhs)[:n]
             else:
                 raise _StepFailure("position projection did not converge", Status.INITIALIZATION_FAILED)
-            A = Factorization(self.p.iteration_matrix(t, q, v, zero_n, zero_m, 1.0, 0.0, 0.0, s))
+            A = self._factorize(self.p.iteration_matrix(t, q, v, zero_n, zero_m, 1.0, 0.0, 0.0, s))
             rates = self.p.constraint_rates(t, q, v)
             rhs = np.concatenate([zero_n, -s * rates])
             rhs[n:][inactive] = 0.0
@@ -223,7 +229,7 @@ class Integrator:
                 q1, v1 = q + d * v + 0.5 * d * d * acc, v + d * acc
                 try:
                     r1, _ = self._residual(t + d, q1, v1, zero_n, zero_m)
-                    A1 = Factorization(self.p.iteration_matrix(t + d, q1, v1, zero_n, zero_m, 1.0, 0.0, 0.0, s))
+                    A1 = self._factorize(self.p.iteration_matrix(t + d, q1, v1, zero_n, zero_m, 1.0, 0.0, 0.0, s))
                     rhs = np.concatenate([-r1, s * self.p.constraint_gamma(t + d, q1, v1)])
                     rhs[n:][inactive] = 0.0
                     a1 = A1.solve(rhs)[:n]
@@ -361,7 +367,7 @@ class Integrator:
         inactive = self.p.inactive_rows()
         zero_n, zero_m = np.zeros(n), np.zeros(self.m)
         A = self.p.iteration_matrix(st.t, st.q, st.v, zero_n, zero_m, 1.0, 0.0, 0.0, s)
-        P = Factorization(A)
+        P = self._factorize(A)
         self.stats["n_projections"] += 1
         B = A[n:, :n]                                   # s Phi_q
         phi_t = self.p.constraint_phi_t(st.t)

@@ -13,6 +13,11 @@ structurally symmetric), COLAMD with partial pivoting as the fallback. A METIS n
 ordering was tried (``pymetis``, the matrix permuted beforehand and SuperLU told to keep the
 order): its fill is 30-50% lower, but SuperLU's factorization in a given order was 10-20 times
 slower on the saddle-point matrices of the telescope, so it is not used.
+
+Solvers. ``"superlu"`` (this module, always installed) and ``"pardiso"``
+(:mod:`petalsim.solvers.pardiso`, the optional ``petalsim[pardiso]``: METIS ordering, threaded,
+reuses the symbolic analysis); ``"auto"`` takes PARDISO when it is installed. :func:`factorize`
+gives the factors of the one chosen, with the interface of :class:`Factorization`.
 """
 from __future__ import annotations
 
@@ -23,6 +28,52 @@ import scipy.sparse.linalg as spla
 
 class SingularMatrixError(RuntimeError):
     """The iteration matrix could not be factorized (exactly singular or non-finite)."""
+
+
+#: the linear solvers by name ("auto": PARDISO when installed, else SuperLU)
+LINEAR_SOLVERS = ("auto", "superlu", "pardiso")
+
+
+def resolve_linear_solver(name: str) -> str:
+    """The solver ``name`` stands for on this installation (``"superlu"`` or ``"pardiso"``);
+    :class:`~petalsim.errors.InputError` for an unknown name or a solver that is not installed."""
+    from ..errors import InputError
+    from . import pardiso
+    if name not in LINEAR_SOLVERS:
+        raise InputError(f"linear_solver: must be one of {', '.join(LINEAR_SOLVERS)}, got {name!r}")
+    if name == "auto":
+        return "pardiso" if pardiso.available() else "superlu"
+    if name == "pardiso" and not pardiso.available():
+        raise InputError("linear_solver: 'pardiso' needs the optional MKL PARDISO "
+                         "(pip install 'petalsim[pardiso]'); 'superlu' always works")
+    return name
+
+
+def factorize(A: sp.spmatrix, solver: str = "superlu", previous=None):
+    """Factors of ``A`` by ``solver`` (a resolved name, see :func:`resolve_linear_solver`).
+    ``previous``: factors this call may overwrite (PARDISO then keeps their symbolic analysis
+    when the pattern is the same). A PARDISO factorization that fails the residual check of
+    :class:`Factorization` falls back to SuperLU."""
+    if solver == "pardiso":
+        from .pardiso import PardisoFactorization
+        if isinstance(previous, PardisoFactorization):
+            fac = previous.refactor(A)
+        else:
+            fac = PardisoFactorization(A)
+        if _accurate(A, fac, Factorization.check_tol):
+            return fac
+    return Factorization(A)
+
+
+def _accurate(A, fac, tol) -> bool:
+    """Max-norm residual of ``fac.solve`` on a random right-hand side, relative to ``|A| |x| +
+    |b|``, at most ``tol``."""
+    b = np.random.default_rng(12345).standard_normal(A.shape[0])
+    x = fac.solve(b)
+    if not np.all(np.isfinite(x)):
+        return False
+    scale = abs(A) @ np.abs(x) + np.abs(b)
+    return bool(np.max(np.abs(A @ x - b) / np.maximum(scale, 1e-300)) <= tol)
 
 
 #: SuperLU settings tried in order: minimum degree on the pattern of ``A + A^T`` with a small
@@ -74,18 +125,9 @@ class Factorization:
                 last = exc
                 continue
             self._lu, self.settings = lu, kw
-            if i == len(ATTEMPTS) - 1 or self._accurate(A, self):
+            if i == len(ATTEMPTS) - 1 or _accurate(A, _Scaled(self), self.check_tol):
                 return
         raise SingularMatrixError(str(last)) from None
-
-    def _accurate(self, A, fac) -> bool:
-        """Check the factors of the scaled matrix ``A`` on a random right-hand side."""
-        b = np.random.default_rng(12345).standard_normal(self.n)
-        x = fac._solve_scaled(b)
-        if not np.all(np.isfinite(x)):
-            return False
-        scale = abs(A) @ np.abs(x) + np.abs(b)
-        return bool(np.max(np.abs(A @ x - b) / np.maximum(scale, 1e-300)) <= self.check_tol)
 
     def _solve_scaled(self, b: np.ndarray) -> np.ndarray:
         return self._lu.solve(b)
@@ -98,3 +140,10 @@ class Factorization:
     def nnz(self) -> int:
         """Nonzeros of the factors ``L + U``."""
         return int(self._lu.L.nnz + self._lu.U.nnz)
+
+
+class _Scaled:
+    """The factors of the equilibrated matrix, for the residual check."""
+
+    def __init__(self, fac):
+        self.solve = fac._solve_scaled

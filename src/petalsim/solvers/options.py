@@ -34,6 +34,9 @@ class NewtonOptions:
         decisions; ``None`` (default) measures both with the wall clock, so two runs agree to the
         Newton tolerance but not bit for bit (the machine's load moves the decisions); a number
         (e.g. 30) makes every decision, and so the run, reproducible bit for bit.
+    linear_solver : the sparse LU of the iteration matrix: ``"auto"`` (default: PARDISO when the
+        optional ``petalsim[pardiso]`` is installed, else SuperLU), ``"superlu"`` or
+        ``"pardiso"`` (:mod:`petalsim.solvers.linalg`). They agree to the Newton tolerance.
     """
 
     tol: float = 1e-10
@@ -44,8 +47,13 @@ class NewtonOptions:
     max_step_cuts: int = 10
     projection: bool | None = None
     factorization_cost: float | None = None
+    linear_solver: str = "auto"
 
     def __post_init__(self):
+        from .linalg import LINEAR_SOLVERS
+        if self.linear_solver not in LINEAR_SOLVERS:
+            raise InputError(f"newton.linear_solver: must be one of {', '.join(LINEAR_SOLVERS)}, "
+                             f"got {self.linear_solver!r}")
         for name in ("tol", "phi_tol", "lam_rtol", "refactor_rate"):
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):

@@ -1,0 +1,155 @@
+"""Sparse LU of the iteration matrix by Intel oneMKL PARDISO (optional: ``pip install
+petalsim[pardiso]``, which brings ``pypardiso`` and ``mkl``).
+
+PARDISO (Schenk and Gaertner 2004, Future Gener Comput Syst 20:475-487) orders the matrix by
+METIS nested dissection, scales and permutes it by a maximum weighted matching (Duff and Koster;
+so the zero multiplier block of the saddle-point matrix needs no equilibration of our own) and
+factorizes supernodes with BLAS-3 on every thread it is given. On the F-DST telescope's iteration
+matrix (7600 rows) its factors have 35% fewer nonzeros than SuperLU's, the factorization is
+10x and a solve 3-5x faster, and the max-norm residual is ~1e-10 against SuperLU's ~1e-7
+(``benchmarks/README.md``).
+
+Only PARDISO's C entry point is used (through ``ctypes``); ``pypardiso`` is needed just to find
+the MKL runtime library. The symbolic analysis (ordering and fill) of a matrix whose pattern is
+that of the previous factorization is reused (:meth:`PardisoFactorization.refactor`), as the
+iteration matrix of a model keeps its pattern for the whole run.
+"""
+from __future__ import annotations
+
+import ctypes
+
+import numpy as np
+import scipy.sparse as sp
+
+from .. import threads
+
+_lib = None          # (pardiso function, MKL_Set_Num_Threads) once loaded
+_MTYPE_REAL_NONSYMMETRIC = 11
+
+
+def available() -> bool:
+    """True when the MKL runtime with PARDISO can be loaded."""
+    try:
+        _library()
+    except (ImportError, OSError, AttributeError):
+        return False
+    return True
+
+
+def _library():
+    global _lib
+    if _lib is None:
+        import pypardiso                      # noqa: F401  (finds mkl_rt, sets the prototypes)
+        probe = pypardiso.PyPardisoSolver()
+        _lib = (probe._mkl_pardiso, probe.libmkl.MKL_Set_Num_Threads, probe._pt_type)
+    return _lib
+
+
+def _iparm() -> np.ndarray:
+    """PARDISO's integer settings (0-based here, 1-based in Intel's manual)."""
+    ip = np.zeros(64, dtype=np.int32)
+    ip[0] = 1      # settings given here, not the defaults
+    ip[1] = 2      # METIS nested-dissection ordering
+    ip[7] = 0      # no iterative refinement unless pivots were perturbed (Newton refines)
+    ip[9] = 13     # pivot perturbation 1e-13
+    ip[10] = 1     # scaling ...
+    ip[12] = 1     # ... and maximum weighted matching (saddle-point matrices)
+    ip[17] = -1    # report the factors' nonzeros
+    ip[34] = 1     # zero-based indices
+    return ip
+
+
+class PardisoError(RuntimeError):
+    pass
+
+
+class PardisoFactorization:
+    """LU factors of a square sparse matrix by PARDISO; ``solve(b)`` reuses them.
+
+    Same interface as :class:`petalsim.solvers.linalg.Factorization` (``solve``, ``nnz``,
+    ``settings``). The factors live in MKL's memory until the object is deleted.
+    """
+
+    settings = {"solver": "pardiso"}
+
+    def __init__(self, A: sp.spmatrix):
+        self._pt = None
+        fn, set_threads, pt_type = _library()
+        self._fn, self._set_threads = fn, set_threads
+        self._pt_ctype, self._pt = pt_type[0], np.zeros(64, dtype=pt_type[1])
+        self._iparm = _iparm()
+        self._analysed = False
+        self.refactor(A)
+
+    # the pattern arrays of the analysed matrix (a new pattern needs a new analysis)
+    def _same_pattern(self, A) -> bool:
+        return (self._analysed and A.indptr.shape == self._indptr.shape
+                and A.indices.shape == self._indices.shape
+                and np.array_equal(A.indptr, self._indptr) and np.array_equal(A.indices, self._indices))
+
+    def refactor(self, A: sp.spmatrix) -> "PardisoFactorization":
+        """Factorize ``A`` in place of the current factors (the symbolic analysis is kept when
+        ``A`` has the pattern of the last matrix); returns ``self``."""
+        from .linalg import SingularMatrixError
+        A = A.tocsr() if not sp.isspmatrix_csr(A) else A
+        if not A.has_sorted_indices:
+            A = A.copy()
+            A.sort_indices()
+        if not np.all(np.isfinite(A.data)):
+            raise SingularMatrixError("iteration matrix has non-finite entries")
+        self.n = A.shape[0]
+        same = self._same_pattern(A)
+        if not same:
+            if self._analysed:
+                self._call(-1, None)
+                self._pt[:] = 0
+            self._indptr = A.indptr.astype(np.int32)
+            self._indices = A.indices.astype(np.int32)
+        self._data = np.ascontiguousarray(A.data, dtype=float)
+        try:
+            self._call(22 if same else 12, None)
+        except PardisoError as exc:
+            raise SingularMatrixError(str(exc)) from None
+        self._analysed = True
+        self.perturbed_pivots = int(self._iparm[13])
+        return self
+
+    def _call(self, phase: int, b):
+        P = ctypes.POINTER
+        one = ctypes.c_int32(1)
+        if b is None:
+            b = x = np.zeros(1)
+            nrhs = 1
+        else:
+            b = np.ascontiguousarray(b, dtype=float)
+            x = np.empty_like(b)
+            nrhs = 1 if b.ndim == 1 else b.shape[1]
+        err = ctypes.c_int32(0)
+        self._set_threads(threads.get_threads())
+        data = self._data if phase != -1 else np.zeros(1)
+        self._fn(self._pt.ctypes.data_as(P(self._pt_ctype)), ctypes.byref(one), ctypes.byref(one),
+                 ctypes.byref(ctypes.c_int32(_MTYPE_REAL_NONSYMMETRIC)), ctypes.byref(ctypes.c_int32(phase)),
+                 ctypes.byref(ctypes.c_int32(self.n)), data.ctypes.data_as(P(ctypes.c_double)),
+                 self._indptr.ctypes.data_as(P(ctypes.c_int32)), self._indices.ctypes.data_as(P(ctypes.c_int32)),
+                 None, ctypes.byref(ctypes.c_int32(nrhs)), self._iparm.ctypes.data_as(P(ctypes.c_int32)),
+                 ctypes.byref(ctypes.c_int32(0)), b.ctypes.data_as(P(ctypes.c_double)),
+                 x.ctypes.data_as(P(ctypes.c_double)), ctypes.byref(err))
+        if err.value != 0:
+            raise PardisoError(f"PARDISO phase {phase} failed with error {err.value}")
+        return x
+
+    def solve(self, b: np.ndarray) -> np.ndarray:
+        """``x`` with ``A x = b``. The matrix is stored by rows, PARDISO's convention."""
+        return self._call(33, b)
+
+    @property
+    def nnz(self) -> int:
+        """Nonzeros of the factors ``L + U``."""
+        return int(self._iparm[17])
+
+    def __del__(self):
+        if self._pt is not None and getattr(self, "_analysed", False) and np.any(self._pt):
+            try:
+                self._call(-1, None)
+            except Exception:              # interpreter shutdown: MKL frees its memory anyway
+                pass

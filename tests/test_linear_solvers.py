@@ -1,0 +1,135 @@
+"""The linear solvers of the Newton iteration (``NewtonOptions.linear_solver``,
+``simulation.linear_solver``): every option gives SuperLU's results to 1e-10, and PARDISO's
+thread count does not change them beyond that.
+
+PARDISO is the optional ``petalsim[pardiso]``; its tests are skipped where it is not installed.
+"""
+import numpy as np
+import pytest
+import scipy.sparse as sp
+
+import petalsim as ps
+from petalsim import threads
+from petalsim.fdst.run import run_scenario
+from petalsim.mesh import rectangle
+from petalsim.solvers import NewtonOptions, linalg, pardiso
+
+needs_pardiso = pytest.mark.skipif(not pardiso.available(), reason="petalsim[pardiso] not installed")
+
+COARSE = {"mesh": {"center_n": 4, "center_n_radial": 1, "petal_n_radial": 2, "petal_n_circ": 4},
+          "simulation": {"t_end": 0.03}, "output": {"every": 1, "vtu_every": 0, "plots": False}}
+
+
+def _hub_and_plate():
+    """A free-floating hub and a 2 mm aluminium plate hinged to it, spun up by a joint torque:
+    shells, a rigid body, a revolute joint (saddle-point matrix with multipliers)."""
+    mesh = rectangle(1.0, 0.5, 4, 2, origin=(0.2, -0.25))
+    el = ps.KirchhoffShell(mesh, ps.Laminate.isotropic(70e9, 0.33, 2700.0, 2e-3))
+    s = ps.System(gravity=None)
+    hub = s.add_rigid_body(10.0, np.diag([0.5, 0.4, 0.3]), (0.0, 0.0, 0.0))
+    plate = s.add_shell(el)
+    j = s.add_revolute(hub, plate, points=mesh.nodes[mesh.node_sets["u0"]], axis=(0, 1, 0))
+    s.add_joint_torque(j, lambda t: 0.4 * np.sin(np.pi * t / 0.2) ** 2 if t < 0.2 else 0.0)
+    return s, plate, j
+
+
+def _simulate(solver, **newton):
+    s, plate, j = _hub_and_plate()
+    out = s.simulate(0.3, 1e-3, rho_inf=0.9, output_every=5,
+                     newton=NewtonOptions(linear_solver=solver, **newton))
+    assert out.success, out.message
+    return out.coordinates(plate), out.joint_angle(j)
+
+
+@needs_pardiso
+def test_pardiso_solves_the_saddle_point_matrix_like_superlu():
+    """The iteration matrix of the hub and plate (shell stiffness and mass, rigid inertia,
+    constraint rows): PARDISO's solution equals SuperLU's to 1e-10 of its norm; a refactorization
+    with the same pattern (the symbolic analysis kept) solves like a fresh one (1e-12)."""
+    s, _, _ = _hub_and_plate()
+    p = s.compile()
+    zero_n, zero_m = np.zeros(p.n), np.zeros(p.m)
+    A = p.iteration_matrix(0.0, p.q0, p.v0, zero_n, zero_m, 1.0, 0.5, 1e-6, 1.0).tocsr()
+    b = np.random.default_rng(3).standard_normal(A.shape[0])
+    x_ref = linalg.Factorization(A).solve(b)
+    fac = pardiso.PardisoFactorization(A)
+    x = fac.solve(b)
+    assert np.abs(x - x_ref).max() <= 1e-10 * np.abs(x_ref).max()
+    assert fac.nnz > A.nnz / 2
+    B = (A * 2.0).tocsr()
+    x2 = fac.refactor(B).solve(b)
+    assert np.abs(x2 - 0.5 * x_ref).max() <= 1e-10 * np.abs(x_ref).max()
+    x3 = pardiso.PardisoFactorization(B).solve(b)
+    assert np.abs(x2 - x3).max() <= 1e-12 * np.abs(x3).max()
+
+
+@needs_pardiso
+def test_pardiso_runs_match_superlu_to_1e10():
+    """0.3 s of the hub and plate (the plate swings over 1 degree and bends): coordinates and joint
+    angle histories by PARDISO and SuperLU agree to 1e-10 of their ranges (Newton tolerance
+    1e-13, so that the solvers' round-off and not the tolerance is compared)."""
+    qa, ta = _simulate("superlu", tol=1e-13, factorization_cost=30.0)
+    qb, tb = _simulate("pardiso", tol=1e-13, factorization_cost=30.0)
+    assert np.degrees(np.abs(ta).max()) > 1.0
+    assert np.abs(qa - qb).max() <= 1e-10 * np.abs(qa).max()
+    assert np.abs(ta - tb).max() <= 1e-10 * np.abs(ta).max()
+
+
+@needs_pardiso
+def test_telescope_by_pardiso_matches_superlu_and_one_thread():
+    """The elastic-hinge telescope, coarse mesh, 30 ms: opening angle and deformations by
+    PARDISO on all cores, PARDISO on one thread and SuperLU agree to 1e-10 of their peaks (the
+    default Newton tolerance)."""
+    sc = ps.get_preset("elastic-hinge").updated(COARSE)
+
+    def history(solver, n_threads=None):
+        rows = []
+        threads.set_threads(n_threads)
+        try:
+            res = run_scenario(sc.updated({"simulation": {"linear_solver": solver}}),
+                               newton=NewtonOptions(linear_solver=solver, factorization_cost=30.0),
+                               on_output=lambda f: rows.append(np.concatenate(
+                                   [np.ravel(f.values[k]) for k in ("opening_angle", "q0_deformation",
+                                                                     "jq0_deformation")])))
+        finally:
+            threads.set_threads(None)
+        assert res.status == "completed"
+        return np.array(rows)
+
+    ref = history("superlu")
+    peak = np.abs(ref).max(axis=0)
+    assert peak[0] > 1e-3                                    # the petal moved
+    for other in (history("pardiso"), history("pardiso", 1)):
+        assert np.all(np.abs(other - ref).max(axis=0) <= 1e-10 * np.maximum(peak, 1e-12))
+
+
+def test_linear_solver_names_are_checked(monkeypatch):
+    with pytest.raises(ps.InputError, match="newton.linear_solver: must be one of auto, superlu, pardiso"):
+        NewtonOptions(linear_solver="mumps")
+    with pytest.raises(ps.InputError, match="linear_solver: must be one of"):
+        ps.get_preset("servo").updated({"simulation": {"linear_solver": "umfpack"}})
+    monkeypatch.setattr(pardiso, "available", lambda: False)
+    assert linalg.resolve_linear_solver("auto") == "superlu"
+    with pytest.raises(ps.InputError, match=r"'pardiso' needs the optional MKL PARDISO"):
+        linalg.resolve_linear_solver("pardiso")
+
+
+def test_missing_pardiso_is_one_line_before_any_file(monkeypatch, tmp_path, capsys):
+    monkeypatch.setattr(pardiso, "available", lambda: False)
+    sc = ps.get_preset("servo").updated(COARSE).updated({"simulation": {"linear_solver": "pardiso"}})
+    path = tmp_path / "s.toml"
+    path.write_text(sc.to_toml())
+    from petalsim.cli import main
+    assert main(["run", str(path), "--out", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "simulation.linear_solver: 'pardiso' needs" in err[0]
+    assert not (tmp_path / "out").exists()
+
+
+def test_superlu_factorization_is_the_fallback():
+    """A factorization the PARDISO check would reject falls back to SuperLU: exercised with the
+    SuperLU path directly on a small nonsymmetric matrix (residual 1e-14)."""
+    A = sp.csc_matrix(np.array([[4.0, 1.0, 0.0], [2.0, 5.0, 1.0], [0.0, 1.0, 3.0]]))
+    b = np.array([1.0, 2.0, 3.0])
+    x = linalg.factorize(A, "superlu").solve(b)
+    assert np.abs(A @ x - b).max() < 1e-14
