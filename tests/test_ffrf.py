@@ -70,6 +70,23 @@ def test_inertial_forces_are_the_ancf_shells_projected():
     assert np.abs(T @ (body.mass_matrix(x) - J.T @ M @ J) @ T).max() < 1e-9 * np.abs(body.mass_matrix(x)).max()
 
 
+def test_compiled_residual_equals_the_array_form():
+    """The compiled one-state residual (the Newton path) against the batched array expressions
+    (the tangents' path, checked above against the ANCF shell): equal to 1e-12 at random states,
+    Euler parameters off the unit sphere and modal damping included."""
+    el, nodes, P, A = petal(3, 4)
+    s = ps.System(gravity=None)
+    frame = s.add_rigid_body(2e-4, np.eye(3) * 1e-6, P.mean(axis=0), orientation=A)
+    s.add_modal_shell(frame, el, nodes, 6, damping=1e-3)
+    body = next(b for b in s._bodies if b.kind == "modal")
+    rng = np.random.default_rng(7)
+    for _ in range(5):
+        x, v, a = (rng.normal(size=13) for _ in range(3))
+        x[7:] *= 1e-3
+        ref = body.batch_residual(x[None], v[None], a[None])[0]
+        assert np.abs(body.residual(x, v, a) - ref).max() <= 1e-12 * np.abs(ref).max()
+
+
 def test_zero_modes_move_as_the_engines_rigid_body():
     """A petal with no modes on a frame at its centre of mass, swung by a spring about a hinge
     line: the same hinge angle as a rigid body of the same mass and inertia, to 1e-10."""

@@ -7,6 +7,7 @@
   per-constraint and per-shell evaluation.
 """
 import numpy as np
+import pytest
 
 import petalsim as ps
 from petalsim.mbs.shell_group import ShellBlock
@@ -105,3 +106,27 @@ def test_batched_servo_follows_its_law():
     assert out.success
     assert out.steps["constraint_violation"].max() < 1e-10
     assert np.allclose(out.joint_angle(j), 0.3 * out.time ** 2, atol=1e-11)
+
+
+def test_framed_joint_acceleration_output_equals_the_jet_hessian():
+    """The output's joint acceleration of a framed revolute (closed-form gradients, the curvature
+    term by a central difference along v) against the Jet path's exact Hessian: 1e-8 at random
+    states of two free rigid bodies."""
+    import petalsim as ps
+    from petalsim.mbs.assembly import _framed_angle_rates
+    s = ps.System(gravity=None)
+    a = s.add_rigid_body(3.0, np.diag([0.2, 0.3, 0.4]), (0.0, 0.0, 0.0))
+    b = s.add_rigid_body(1.0, np.diag([0.1, 0.1, 0.05]), (0.5, 0.0, 0.0))
+    s.add_revolute(a, b, point=(0.25, 0.0, 0.0), axis=(0.0, 0.3, 1.0))
+    p = s.compile()
+    (j,) = p.joints
+    assert j.mode == "framed"
+    rng = np.random.default_rng(4)
+    for _ in range(5):
+        x = p.q0[j.gdofs] + 0.05 * rng.normal(size=len(j.gdofs))
+        v, acc = rng.normal(size=len(x)), rng.normal(size=len(x))
+        th = j.angle(x, True)
+        ref = th.jac[0] @ acc + v @ th.hess_or_zero()[0] @ v
+        ang, rate, got = _framed_angle_rates(j, x, v, acc)
+        assert got == pytest.approx(ref, rel=1e-8, abs=1e-12)
+        assert rate == pytest.approx(th.jac[0] @ v, rel=1e-12) and ang == pytest.approx(th.val[0], abs=1e-14)

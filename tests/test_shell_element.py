@@ -55,6 +55,16 @@ def test_tangent_matches_finite_differences(curved_mesh, laminate, membrane):
     assert abs(K - K.T).max() <= 1e-12 * abs(K).max()
 
 
+@pytest.mark.parametrize("membrane", ["assumed", "compatible"])
+def test_compiled_strain_energy_equals_the_reference(curved_mesh, laminate, membrane):
+    """The output path's compiled strain energy against the array expressions of the reference
+    (the one the tangent test above checks): equal to 1e-12."""
+    el = KirchhoffShell(curved_mesh, laminate, membrane=membrane)
+    q = el.q_ref + 0.05 * np.random.default_rng(1).standard_normal(el.n_dof)
+    ref = el.strain_energy(q, backend="reference")
+    assert ref > 0 and el.strain_energy(q, backend="numba") == pytest.approx(ref, rel=1e-12)
+
+
 def _rigidly_moved(el, Q, t):
     c = el.q_ref.reshape(-1, 3) @ Q.T
     c[0::3] += t

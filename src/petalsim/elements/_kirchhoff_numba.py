@@ -344,3 +344,55 @@ def shell_kernel(qc, vc, betas, elastic, ecoef, S, wdA, Tm, Aref, Bref, P, abd, 
             ki = 12 * (i % 3) + i // 3
             for j in range(36):
                 data[scatter[e, 36 * i + j]] += K[ki, 12 * (j % 3) + j // 3]
+
+
+@njit(cache=True, fastmath=False, nogil=True, error_model="numpy")
+def strain_energy_kernel(qc, ecoef, S, wdA, Tm, Aref, Bref, P, abd):  # pragma: no cover - compiled
+    """Strain energy ``U = 1/2 sum_e sum_q wdA (e . ABD e)`` [J], ``e = (eps, kappa)`` the
+    assumed membrane strains and curvatures of
+    :meth:`petalsim.elements.kirchhoff.KirchhoffShell._strains` (same algebra, one element at a
+    time: the output path evaluates it at every frame)."""
+    n_el, nq = wdA.shape
+    g = np.empty((nq, 5, 3))
+    Xr = np.empty((nq, 3))
+    nrm = np.empty((nq, 3))
+    e6 = np.empty(6)
+    U = 0.0
+    for e in range(n_el):
+        for q in range(nq):
+            for d in range(5):
+                for c in range(3):
+                    s = 0.0
+                    for k in range(12):
+                        s += S[e, q, d, k] * qc[ecoef[e, k], c]
+                    g[q, d, c] = s
+            r1, r2 = g[q, 0], g[q, 1]
+            a0 = r1[1] * r2[2] - r1[2] * r2[1]
+            a1 = r1[2] * r2[0] - r1[0] * r2[2]
+            a2 = r1[0] * r2[1] - r1[1] * r2[0]
+            L = np.sqrt(a0 * a0 + a1 * a1 + a2 * a2)
+            nrm[q, 0], nrm[q, 1], nrm[q, 2] = a0 / L, a1 / L, a2 / L
+            Xr[q, 0] = r1[0] * r1[0] + r1[1] * r1[1] + r1[2] * r1[2] - Aref[e, q, 0]
+            Xr[q, 1] = r2[0] * r2[0] + r2[1] * r2[1] + r2[2] * r2[2] - Aref[e, q, 1]
+            Xr[q, 2] = r1[0] * r2[0] + r1[1] * r2[1] + r1[2] * r2[2] - Aref[e, q, 2]
+        for q in range(nq):
+            X0 = X1 = X2 = 0.0
+            for r in range(nq):
+                X0 += P[e, q, r] * Xr[r, 0]
+                X1 += P[e, q, r] * Xr[r, 1]
+                X2 += P[e, q, r] * Xr[r, 2]
+            b = np.empty(3)
+            for k in range(3):
+                b[k] = (g[q, 2 + k, 0] * nrm[q, 0] + g[q, 2 + k, 1] * nrm[q, 1]
+                        + g[q, 2 + k, 2] * nrm[q, 2]) - Bref[e, q, k]
+            for i in range(3):
+                e6[i] = 0.5 * (Tm[e, q, i, 0] * X0 + Tm[e, q, i, 1] * X1 + Tm[e, q, i, 2] * X2)
+                e6[3 + i] = -(Tm[e, q, i, 0] * b[0] + Tm[e, q, i, 1] * b[1] + Tm[e, q, i, 2] * b[2])
+            w = 0.0
+            for i in range(6):
+                s = 0.0
+                for j in range(6):
+                    s += abd[e, i, j] * e6[j]
+                w += e6[i] * s
+            U += 0.5 * wdA[e, q] * w
+    return U

@@ -282,8 +282,13 @@ class KirchhoffShell:
         return (0.5 * np.einsum("...ij,...j->...i", self.Tm, Xd),
                 -np.einsum("...ij,...j->...i", self.Tm, bd))
 
-    def strain_energy(self, q: np.ndarray) -> float:
+    def strain_energy(self, q: np.ndarray, backend: str | None = None) -> float:
         """Strain energy ``U(q)`` [J]."""
+        if (self._backend if backend is None else backend) == "numba":
+            from ._kirchhoff_numba import strain_energy_kernel
+            qc = np.ascontiguousarray(np.asarray(q, dtype=float).reshape(-1, 3))
+            return float(strain_energy_kernel(qc, self.ecoef, self.S, self.wdA, self.Tm, self.A,
+                                              self.B, self.P, self._abd))
         eps, kap, _, _ = self._strains(self._kinematics(q))
         e = np.concatenate([eps, kap], -1)
         s = np.einsum("eij,eqj->eqi", self._abd, e)

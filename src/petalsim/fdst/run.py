@@ -119,7 +119,8 @@ def run_scenario(scenario, *, on_output=None, should_stop=None, newton: NewtonOp
     else:
         status, message = "failed", rec.message
     summary = RunSummary(status, message, int(rec.stats.get("n_steps", 0)),
-                         _time.perf_counter() - t_wall, n_frames[0], dict(last), dict(rec.stats))
+                         _time.perf_counter() - t_wall, n_frames[0], dict(last),
+                         dict(rec.stats, linear_solver=integ.linear_solver))
     if not scenario.optics.map_times and last_deployed[0] is not None:
         t_map, y = last_deployed[0]
         summary.final_map = (t_map, obs.optics.surface_map(y))
@@ -336,7 +337,8 @@ def run(scenario, out=None, *, t_end=None, progress=False, vtu=True, plots=True,
             (folder / "traceback.txt").write_text(traceback.format_exc())
     wall = _time.perf_counter() - t0
     writer.set_attrs(wall_time=wall, n_steps=n_steps, n_newton=int(stats.get("n_newton", -1)),
-                     n_factorizations=int(stats.get("n_factorizations", -1)))
+                     n_factorizations=int(stats.get("n_factorizations", -1)),
+                     linear_solver=str(stats.get("linear_solver", "")))
     writer.set_attrs(**{f"summary_{k}": v for k, v in summarize(writer.dataset()).items()})
     writer.close(status, message)
     if anim is not None:

@@ -471,11 +471,14 @@ class Assembly:
         force = np.zeros((nj, 3))
         for i, j in enumerate(self.joints):
             g = j.gdofs
-            th = j.angle(q[g], True)
-            gr = th.jac[0]
-            ang[i] = th.val[0]
-            rate[i] = gr @ v[g]
-            acc[i] = gr @ a[g] + v[g] @ th.hess_or_zero()[0] @ v[g]
+            if j.mode == "framed":
+                ang[i], rate[i], acc[i] = _framed_angle_rates(j, q[g], v[g], a[g])
+            else:
+                th = j.angle(q[g], True)
+                gr = th.jac[0]
+                ang[i] = th.val[0]
+                rate[i] = gr @ v[g]
+                acc[i] = gr @ a[g] + v[g] @ th.hess_or_zero()[0] @ v[g]
             force[i] = lam[j.row0:j.row0 + 3]
         jid = {id(j): i for i, j in enumerate(self.joints)}
         for f in self.forces:
@@ -526,3 +529,21 @@ class Assembly:
                              "(e.g. do not fix a body that a joint already fixes, or close a loop "
                              "of revolute joints with a spherical joint)")
         return True
+
+
+def _framed_angle_rates(joint, x, v, a):
+    """Angle, rate and acceleration of a framed revolute joint from its closed-form first-order
+    angle: ``theta'' = grad . a + v^T H v``, the curvature term by a central difference of the
+    gradient along ``v`` (the angle is smooth; a step of 1e-5 in the coordinates leaves ~1e-9 of it, far
+    below what an output shows), three closed-form gradients instead of the Jet Hessians."""
+    th = joint.angle(x, False)
+    grad = th.jac[0]
+    speed = float(np.max(np.abs(v)))
+    curv = 0.0
+    if speed > 0.0:
+        eps = 1e-5 / speed
+        _, gp = joint._framed_first(x + eps * v, True)
+        _, gm = joint._framed_first(x - eps * v, True)
+        curv = float((gp - gm) @ v) / (2.0 * eps)
+    return float(th.val[0]), float(grad @ v), float(grad @ a) + curv
+

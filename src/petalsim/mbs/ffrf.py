@@ -148,6 +148,11 @@ class ModalBody:
         self._X_l = np.ascontiguousarray(np.swapaxes(self.X, 0, 1).reshape(k, 9 * k)) if k else np.zeros((0, 0))
         self._B_sym = (self.B + np.swapaxes(self.B, 1, 2)).reshape(k, 9)
         self._B_t = np.swapaxes(self.B, 1, 2)
+        # contiguous copies for the compiled residual
+        self._S_phi_c = np.ascontiguousarray(self.S_phi, dtype=float)
+        self._B_t_c = np.ascontiguousarray(self._B_t, dtype=float).reshape(k, 3, 3)
+        self._M_ee_c = np.ascontiguousarray(self.M_ee, dtype=float).reshape(k, k)
+        self._K_cross_c = np.ascontiguousarray(self.K_cross, dtype=float).reshape(k, k, 3)
 
     # ------------------------------------------------------------------ kinematics
     def marker_maps(self, nodes):
@@ -181,8 +186,14 @@ class ModalBody:
 
     @property
     def gdofs(self) -> np.ndarray:
-        """Global coordinates of the body's equations: the frame's (R, p), then eta."""
-        return np.r_[self.frame.offset + np.arange(7), self.offset + np.arange(self.n)].astype(np.int64)
+        """Global coordinates of the body's equations: the frame's (R, p), then eta (cached for
+        the offsets a compile assigned)."""
+        key = (self.frame.offset, self.offset)
+        cached = getattr(self, "_gdofs", None)
+        if cached is None or cached[0] != key:
+            cached = (key, np.r_[key[0] + np.arange(7), key[1] + np.arange(self.n)].astype(np.int64))
+            self._gdofs = cached
+        return cached[1]
 
     def _invariants(self, eta):
         """``S (B, 3)``, ``J (B, 3, 3)``, ``P (B, k, 3, 3)``, ``M_we (B, k, 3)`` at modal
@@ -218,7 +229,15 @@ class ModalBody:
         return M
 
     def residual(self, x, v, a) -> np.ndarray:
-        return self.batch_residual(x[None], v[None], a[None])[0]
+        """The residual at one state (:meth:`batch_residual`'s terms, compiled:
+        :mod:`petalsim.mbs._ffrf_numba`)."""
+        from ._ffrf_numba import modal_residual
+        out = np.empty(7 + self.n)
+        modal_residual(np.ascontiguousarray(x, dtype=float), np.ascontiguousarray(v, dtype=float),
+                       np.ascontiguousarray(a, dtype=float), self.mass, self.s0, self._S_phi_c,
+                       self._B_t_c, self._X_l, self.U0, self._B_sym, self._M_ee_c, self._K_cross_c,
+                       self.omega2, self.damping, out)
+        return out
 
     def batch_residual(self, X, V, Acc) -> np.ndarray:
         """The residual (inertial, elastic and damping terms) at ``B`` states at once:

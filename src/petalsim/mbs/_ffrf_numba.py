@@ -1,0 +1,133 @@
+"""Numba kernel of a hybrid-coordinate body's residual at one state.
+
+The terms of :meth:`petalsim.mbs.ffrf.ModalBody.batch_residual` (inertial with every coupling
+and quadratic-velocity term, modal stiffness and damping), written as loops for one state: the
+Newton iteration evaluates each body once per residual, where the array expressions cost ~0.2 ms
+of NumPy call overhead for a few thousand flops. The batched NumPy form stays for the
+finite-difference tangents (many states at once) and is the reference of the tests.
+
+Euler parameters ``p = (e0, e)``: ``A(p) = (e0^2 - e.e) I + 2 e e^T + 2 e0 [e]x`` (the homogeneous
+quadratic form of :func:`petalsim.mbs.rotation.rotation_matrix`, exact off the unit sphere too)
+and ``G(p) = [-e, e0 I - [e]x]``.
+"""
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+
+@njit(cache=True, fastmath=False, nogil=True)
+def _rot(p, A, G):  # pragma: no cover - compiled
+    e0, e1, e2, e3 = p[0], p[1], p[2], p[3]
+    d = e0 * e0 - (e1 * e1 + e2 * e2 + e3 * e3)
+    A[0, 0] = d + 2 * e1 * e1
+    A[1, 1] = d + 2 * e2 * e2
+    A[2, 2] = d + 2 * e3 * e3
+    A[0, 1] = 2 * (e1 * e2 - e0 * e3)
+    A[1, 0] = 2 * (e1 * e2 + e0 * e3)
+    A[0, 2] = 2 * (e1 * e3 + e0 * e2)
+    A[2, 0] = 2 * (e1 * e3 - e0 * e2)
+    A[1, 2] = 2 * (e2 * e3 - e0 * e1)
+    A[2, 1] = 2 * (e2 * e3 + e0 * e1)
+    G[0, 0], G[0, 1], G[0, 2], G[0, 3] = -e1, e0, e3, -e2
+    G[1, 0], G[1, 1], G[1, 2], G[1, 3] = -e2, -e3, e0, e1
+    G[2, 0], G[2, 1], G[2, 2], G[2, 3] = -e3, e2, -e1, e0
+
+
+@njit(cache=True, fastmath=False, nogil=True, inline="always")
+def _cross(a, b, out):  # pragma: no cover - compiled
+    out[0] = a[1] * b[2] - a[2] * b[1]
+    out[1] = a[2] * b[0] - a[0] * b[2]
+    out[2] = a[0] * b[1] - a[1] * b[0]
+
+
+@njit(cache=True, fastmath=False, nogil=True)
+def modal_residual(x, v, acc, mass, s0, S_phi, B_t, X_l, U0, B_sym, M_ee, K_cross, omega2,
+                   damping, out):  # pragma: no cover - compiled
+    """``out (7 + k,)``: the residual of :meth:`ModalBody.batch_residual` at one state."""
+    k = S_phi.shape[1]
+    A = np.empty((3, 3))
+    G = np.empty((3, 4))
+    _rot(x[3:7], A, G)
+    eta, etad, acce = x[7:], v[7:], acc[7:]
+    S = s0.copy()
+    Sed = np.zeros(3)
+    Se_acc = np.zeros(3)
+    for i in range(3):
+        for j in range(k):
+            S[i] += S_phi[i, j] * eta[j]
+            Sed[i] += S_phi[i, j] * etad[j]
+            Se_acc[i] += S_phi[i, j] * acce[j]
+    P = B_t.copy()                                   # (k, 3, 3)
+    U = U0.copy()
+    for c in range(k):
+        for ij in range(9):
+            s = 0.0
+            for m in range(k):
+                s += eta[m] * X_l[m, 9 * c + ij]
+            P[c, ij // 3, ij % 3] += s
+            U[ij // 3, ij % 3] += eta[c] * s
+    for ij in range(9):
+        s = 0.0
+        for m in range(k):
+            s += eta[m] * B_sym[m, ij]
+        U[ij // 3, ij % 3] += s
+    tr = U[0, 0] + U[1, 1] + U[2, 2]
+    J = -U
+    for i in range(3):
+        J[i, i] += tr
+    M_we = np.empty((k, 3))
+    trP = np.empty(k)
+    for c in range(k):
+        M_we[c, 0] = P[c, 2, 1] - P[c, 1, 2]
+        M_we[c, 1] = P[c, 0, 2] - P[c, 2, 0]
+        M_we[c, 2] = P[c, 1, 0] - P[c, 0, 1]
+        trP[c] = P[c, 0, 0] + P[c, 1, 1] + P[c, 2, 2]
+    w = np.zeros(3)
+    wd = np.zeros(3)
+    Rdd_b = np.zeros(3)
+    for i in range(3):
+        for j in range(4):
+            w[i] += 2.0 * G[i, j] * v[3 + j]
+            wd[i] += 2.0 * G[i, j] * acc[3 + j]
+        for j in range(3):
+            Rdd_b[i] += A[j, i] * acc[j]
+    t1, t2, t3 = np.empty(3), np.empty(3), np.empty(3)
+    # translation rows: m R'' + A (wd x S + S_phi eta'' + w x (w x S) + 2 w x S_phi eta')
+    _cross(wd, S, t1)
+    _cross(w, S, t2)
+    _cross(w, t2, t3)
+    _cross(w, Sed, t2)
+    body = np.empty(3)
+    for i in range(3):
+        body[i] = t1[i] + Se_acc[i] + t3[i] + 2.0 * t2[i]
+    for i in range(3):
+        out[i] = mass * acc[i] + A[i, 0] * body[0] + A[i, 1] * body[1] + A[i, 2] * body[2]
+    # rotation rows: 2 G^T nbar
+    Jw = np.empty(3)
+    for i in range(3):
+        Jw[i] = J[i, 0] * w[0] + J[i, 1] * w[1] + J[i, 2] * w[2]
+    _cross(S, Rdd_b, t1)
+    _cross(w, Jw, t2)
+    ed_tr = 0.0
+    for c in range(k):
+        ed_tr += etad[c] * trP[c]
+    nbar = np.empty(3)
+    for i in range(3):
+        s = t1[i] + J[i, 0] * wd[0] + J[i, 1] * wd[1] + J[i, 2] * wd[2] + t2[i] + 2.0 * ed_tr * w[i]
+        for c in range(k):
+            s += M_we[c, i] * acce[c] - 2.0 * etad[c] * (P[c, i, 0] * w[0] + P[c, i, 1] * w[1] + P[c, i, 2] * w[2])
+        nbar[i] = s
+    for j in range(4):
+        out[3 + j] = 2.0 * (G[0, j] * nbar[0] + G[1, j] * nbar[1] + G[2, j] * nbar[2])
+    # modal rows
+    ww = w[0] * w[0] + w[1] * w[1] + w[2] * w[2]
+    for c in range(k):
+        s = 0.0
+        for i in range(3):
+            s += S_phi[i, c] * Rdd_b[i] + M_we[c, i] * wd[i]
+            s += w[i] * (P[c, i, 0] * w[0] + P[c, i, 1] * w[1] + P[c, i, 2] * w[2])
+        for m in range(k):
+            s += M_ee[c, m] * acce[m]
+            s += 2.0 * etad[m] * (w[0] * K_cross[m, c, 0] + w[1] * K_cross[m, c, 1] + w[2] * K_cross[m, c, 2])
+        out[7 + c] = s - ww * trP[c] + omega2[c] * (eta[c] + damping * etad[c])
