@@ -15,10 +15,12 @@ with ``--quick``, so a smoke test never overwrites the full figures).
   Chrono figures (measured on this kind of machine, one thread) and, with
   ``--exudyn``, Exudyn run here side by side (n = 4, 8, 16).
 - telescope: the F-DST presets through :func:`petalsim.fdst.run.run_scenario` (output every
-  10 ms, no VTU files): all eight petals deploying by servo, 10 s simulated, default mesh, at the
-  preset step (1 ms) and at the documented fast setting (:data:`FAST_DT`, rho_inf 0.9, whose
-  hinge angles and Q0 deformations are compared with the 1 ms run); one petal by elastic hinge.
-  Wall time and real-time factor (simulated seconds per wall second).
+  10 ms, no VTU files), 10 s simulated, default mesh: all eight petals deploying by servo at the
+  preset step (1 ms), at :data:`FAST_DT` (its check at half the step), with adaptive steps, and
+  with every sub-mirror by hybrid coordinates (fixed and adaptive steps); one petal by elastic
+  hinge at 1 ms, adaptive, and by hybrid coordinates with adaptive steps. Wall time, steps,
+  Newton iterations and factorizations per step, real-time factor, and each case's peak Q0 and
+  Q0 history against the fixed 1 ms ANCF run of its preset.
 - scaling: the plate at growing n up to ~1e5 coordinates, its load raised smoothly over
   :data:`RAMP` (the sudden load's start transient, step cuts at fine meshes, is not what this
   measures), cost per step over a window of steps after the start (residuals, solves and the
@@ -161,55 +163,75 @@ def _compare(a, b):
     B1 = np.array([b["_frames"][i][1] for i in ib])
     A2 = np.array([a["_frames"][i][2] for i in ia])
     B2 = np.array([b["_frames"][i][2] for i in ib])
+    pa, pb = np.abs(A2).max(), np.abs(B2).max()
     return {"hinge_angle_max_diff_deg": float(np.degrees(np.abs(A1 - B1).max())),
+            "q0_peak_rel_diff": float((pb - pa) / max(pa, 1e-300)),
             "q0_deformation_max_diff_m": float(np.abs(A2 - B2).max()),
             "q0_deformation_max_m": float(np.abs(A2).max()),
             "q0_deformation_rel_diff": float(np.abs(A2 - B2).max() / max(np.abs(A2).max(), 1e-300)),
             "compared_outputs": int(common.size)}
 
 
+#: every sub-mirror by hybrid coordinates (modes of the default mesh)
+def _all_hcm():
+    from petalsim.fdst.names import PETALS
+    return {"center": {"method": "hcm"}, "petals": {n: {"method": "hcm"} for n in PETALS}}
+
+
+ADAPTIVE = {"simulation": {"step_control": "adaptive", "tolerance": 1e-6}}
+
+
+def _merge(a, b):
+    out = {k: dict(v) if isinstance(v, dict) else v for k, v in a.items()}
+    for k, v in b.items():
+        out[k] = {**out.get(k, {}), **v} if isinstance(v, dict) else v
+    return out
+
+
 def bench_telescope(quick):
+    """The F-DST runs; every case is compared with the fixed 1 ms ANCF run of its preset (hinge
+    angles and Q0 deformations on the 10 ms output grid; the 2 ms run is that run's check at
+    half the step)."""
     t_end = 0.05 if quick else 10.0
     _telescope_run("elastic-hinge", 0.002)                          # compile the kernels
-    runs = []
-    base = _telescope_run("all-petals", t_end, keep=True)
-    runs.append(base)
-    print(f"  all-petals dt=1 ms: {base['wall']:.2f} s", flush=True)
-    fast = _telescope_run("all-petals", t_end, dt=FAST_DT, rho_inf=0.9, keep=True)
-    fast["accuracy_vs_1ms"] = _compare(base, fast)
-    runs.append(fast)
-    print(f"  all-petals dt={FAST_DT * 1e3:g} ms: {fast['wall']:.2f} s", flush=True)
-    adaptive = _telescope_run("all-petals", t_end, keep=True, label="all-petals adaptive",
-                              overrides={"simulation": {"step_control": "adaptive", "tolerance": 1e-6}})
-    adaptive["accuracy_vs_1ms"] = _compare(base, adaptive)
-    runs.append(adaptive)
-    print(f"  all-petals adaptive (tol 1e-6): {adaptive['wall']:.2f} s", flush=True)
-    from petalsim.fdst.names import PETALS
-    hybrid = _telescope_run("all-petals", t_end, keep=True, label="all-petals hcm",
-                            overrides={"center": {"method": "hcm"},
-                                       "petals": {n: {"method": "hcm"} for n in PETALS}})
-    hybrid["accuracy_vs_1ms"] = _compare(base, hybrid)
-    runs.append(hybrid)
-    print(f"  all-petals, every sub-mirror hcm: {hybrid['wall']:.2f} s", flush=True)
-    runs.append(_telescope_run("elastic-hinge", t_end))
-    for r in runs:
+    cases = [  # (label, preset, dt, overrides, reference label)
+        ("all-petals", "all-petals", None, None, None),
+        ("all-petals 2 ms", "all-petals", FAST_DT, None, "all-petals"),
+        ("all-petals adaptive", "all-petals", None, ADAPTIVE, "all-petals"),
+        ("all-petals hcm", "all-petals", None, _all_hcm(), "all-petals"),
+        ("all-petals hcm adaptive", "all-petals", None, _merge(_all_hcm(), ADAPTIVE), "all-petals"),
+        ("elastic-hinge", "elastic-hinge", None, None, None),
+        ("elastic-hinge adaptive", "elastic-hinge", None, ADAPTIVE, "elastic-hinge"),
+        ("elastic-hinge hcm adaptive", "elastic-hinge", None, _merge(_all_hcm(), ADAPTIVE), "elastic-hinge"),
+    ]
+    runs = {}
+    for label, preset, dt, overrides, ref in cases:
+        r = _telescope_run(preset, t_end, dt=dt, keep=True, label=label, overrides=overrides)
+        if ref is not None:
+            r["accuracy_vs_1ms"] = _compare(runs[ref], r)
+        runs[label] = r
+        print(f"  {label}: {r['wall']:.2f} s", flush=True)
+    from petalsim.solvers.linalg import resolve_linear_solver
+    solver = resolve_linear_solver("auto")
+    print(f"\ntelescope ({t_end:g} s simulated, default mesh, linear solver {solver})")
+    print(f"{'case':27s} {'dt [ms]':>7s} {'status':>10s} {'steps':>6s} {'wall [s]':>9s} "
+          f"{'ms/step':>8s} {'Newton/step':>11s} {'LU/step':>8s} {'RT factor':>9s} {'peak Q0 vs 1 ms':>15s}")
+    for r in runs.values():
+        acc = r.get("accuracy_vs_1ms")
+        peak = f"{100 * acc['q0_peak_rel_diff']:+.2f}%" if acc else "-"
+        print(f"{r['case']:27s} {1e3 * r['dt']:7.3g} {r['status']:>10s} {r['steps']:6d} {r['wall']:9.2f} "
+              f"{r['per_step_ms']:8.2f} {r['newton_per_step']:11.2f} {r['factorizations_per_step']:8.3f} "
+              f"{r['real_time_factor']:9.3f} {peak:>15s}")
+    for r in runs.values():
+        acc = r.get("accuracy_vs_1ms")
+        if acc:
+            print(f"{r['case']} against its fixed 1 ms ANCF run: peak Q0 {100 * acc['q0_peak_rel_diff']:+.2f}%, "
+                  f"Q0 history within {acc['q0_deformation_max_diff_m']:.2e} m "
+                  f"({100 * acc['q0_deformation_rel_diff']:.2f}% of the peak {acc['q0_deformation_max_m']:.2e} m), "
+                  f"hinge angles within {acc['hinge_angle_max_diff_deg']:.2e} deg")
+    for r in runs.values():
         r.pop("_frames", None)
-    print(f"\ntelescope ({t_end:g} s simulated, default mesh)")
-    print(f"{'case':20s} {'dt [ms]':>8s} {'status':>10s} {'steps':>6s} {'wall [s]':>9s} "
-          f"{'ms/step':>8s} {'Newton/step':>12s} {'LU/step':>8s} {'real-time factor':>17s}")
-    for r in runs:
-        print(f"{r['case']:20s} {1e3 * r['dt']:8.3g} {r['status']:>10s} {r['steps']:6d} {r['wall']:9.2f} "
-              f"{r['per_step_ms']:8.2f} {r['newton_per_step']:12.2f} {r['factorizations_per_step']:8.3f} "
-              f"{r['real_time_factor']:17.3f}")
-    for r in (adaptive, hybrid):
-        acc = r["accuracy_vs_1ms"]
-        print(f"{r['case']} against fixed 1 ms: Q0 deformation within {acc['q0_deformation_max_diff_m']:.2e} m "
-              f"({100 * acc['q0_deformation_rel_diff']:.2f}% of its peak {acc['q0_deformation_max_m']:.2e} m)")
-    acc = fast["accuracy_vs_1ms"]
-    print(f"dt = {FAST_DT * 1e3:g} ms against 1 ms: hinge angles within {acc['hinge_angle_max_diff_deg']:.2e} deg, "
-          f"Q0 deformation within {acc['q0_deformation_max_diff_m']:.2e} m "
-          f"({100 * acc['q0_deformation_rel_diff']:.2f}% of its peak {acc['q0_deformation_max_m']:.2e} m)")
-    rec = {"benchmark": "telescope", **_meta(quick), "results": runs}
+    rec = {"benchmark": "telescope", **_meta(quick), "linear_solver": solver, "results": list(runs.values())}
     _write("telescope", quick, rec)
     return rec
 

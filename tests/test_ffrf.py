@@ -235,6 +235,9 @@ def test_modal_weld_derivatives_match_finite_differences():
     x[7:14] = [0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0]
     x += 0.05 * rng.standard_normal(x.size)           # a general state, Euler parameters not unit
     j = weld.jet(x, 0.0, True)
+    j1 = weld.jet(x, 0.0, False)                       # the compiled first-order path
+    assert np.abs(j1.val - j.val).max() <= 1e-14 * np.abs(j.val).max()
+    assert np.abs(j1.jac - j.jac).max() <= 1e-14 * np.abs(j.jac).max()
     h = 1e-6
     for k in range(x.size):
         e = np.zeros(x.size)

@@ -163,6 +163,7 @@ SPEC = {
     "simulation.rho_inf": F("float", "1", 0.9, lo=0.0, hi=1.0),
     "simulation.step_control": F("choice", default="fixed", choices=("fixed", "adaptive")),
     "simulation.tolerance": F("float", "1", 1e-6, **POS),
+    "simulation.linear_solver": F("choice", default="auto", choices=("auto", "superlu", "pardiso")),
     "output.every": F("int", None, 10, lo=1),
     "output.vtu_every": F("int", None, 5, lo=0),
     "output.plots": F("bool", default=True),

@@ -104,14 +104,16 @@ def test_unlatched_elastic_hinge_adds_a_swing_mode():
 
 
 def test_modes_along_a_run_leave_the_trajectory_unchanged(tmp_path):
-    """A short servo run with modes every 0.05 s: the same results as without (the analysis
-    does not disturb the integrator), frequencies over time_modes in results.nc, the first at
+    """A short servo run with modes every 0.05 s: the same results as without, bit for bit (the
+    analysis does not disturb the integrator; the Newton reuse decisions count work, so that the
+    analysis' wall time does not move them), frequencies over time_modes in results.nc, the first at
     t = 0 equal to the folded mirror's at rest (the drive has not started)."""
     base = ps.get_preset("servo").updated({
         "simulation": {"t_end": 0.1, "dt": 2e-3}, "output": {"every": 5, "vtu_every": 0, "plots": False},
         "mesh": {"center_n": 4, "center_n_radial": 3, "petal_n_radial": 3, "petal_n_circ": 4}})
-    plain = ps.run(base)
-    with_modes = ps.run(base.updated({"modes": {"every": 0.05, "count": 6}}), tmp_path / "o")
+    counted = ps.NewtonOptions(factorization_cost=30.0)   # reuse decisions without the clock
+    plain = ps.run(base, newton=counted)
+    with_modes = ps.run(base.updated({"modes": {"every": 0.05, "count": 6}}), tmp_path / "o", newton=counted)
     np.testing.assert_array_equal(plain["q0_deformation"].values, with_modes["q0_deformation"].values)
     ds = ps.open_results(tmp_path / "o" / "results.nc")
     assert ds["frequency"].dims == ("time_modes", "mode") and ds["frequency"].attrs["units"] == "Hz"

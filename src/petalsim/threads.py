@@ -15,7 +15,7 @@ from concurrent.futures import ThreadPoolExecutor
 
 from .errors import InputError
 
-__all__ = ["get_threads", "set_threads", "map_chunks"]
+__all__ = ["get_threads", "set_threads", "map_chunks", "run_balanced"]
 
 _requested: int | None = None
 _pool: ThreadPoolExecutor | None = None
@@ -53,21 +53,53 @@ def get_threads() -> int:
     return _parse(env, "PETALSIM_THREADS") if env else available_cores()
 
 
-def map_chunks(fn, n_items: int, min_chunk: int = 64) -> None:
-    """Call ``fn(start, stop)`` on contiguous chunks of ``range(n_items)``, concurrently on up to
-    :func:`get_threads` threads (chunks of at least ``min_chunk`` items; ``fn`` must release the
-    GIL to gain anything and must write disjoint outputs)."""
+def _get_pool(k: int) -> ThreadPoolExecutor:
     global _pool, _pool_size
-    k = max(1, min(get_threads(), n_items // max(1, min_chunk)))
-    if k == 1:
-        fn(0, n_items)
-        return
     if _pool is None or _pool_size < k:
         if _pool is not None:
             _pool.shutdown(wait=False)
         _pool, _pool_size = ThreadPoolExecutor(max_workers=k, thread_name_prefix="petalsim"), k
+    return _pool
+
+
+def run_balanced(fn, costs) -> None:
+    """Call ``fn(i)`` for every item ``i`` of ``costs`` (a work estimate per item), the items
+    split into :func:`get_threads` groups of about equal total cost (largest first, each to the
+    lightest group) that run concurrently; ``fn`` must release the GIL to gain anything and must
+    write disjoint outputs."""
+    costs = list(costs)
+    k = max(1, min(get_threads(), len(costs)))
+    if k == 1:
+        for i in range(len(costs)):
+            fn(i)
+        return
+    groups, load = [[] for _ in range(k)], [0.0] * k
+    for i in sorted(range(len(costs)), key=lambda i: -costs[i]):
+        g = load.index(min(load))
+        groups[g].append(i)
+        load[g] += costs[i]
+
+    def work(items):
+        for i in items:
+            fn(i)
+    pool = _get_pool(k)
+    futures = [pool.submit(work, g) for g in groups[1:]]
+    work(groups[0])
+    for f in futures:
+        f.result()
+
+
+def map_chunks(fn, n_items: int, min_chunk: int = 64) -> None:
+    """Call ``fn(start, stop)`` on contiguous chunks of ``range(n_items)``, concurrently on up to
+    :func:`get_threads` threads (chunks of at least ``min_chunk`` items; ``fn`` must release the
+    GIL to gain anything and must write disjoint outputs)."""
+    k = max(1, min(get_threads(), n_items // max(1, min_chunk)))
+    if k == 1:
+        fn(0, n_items)
+        return
+    pool = _get_pool(k)
     bounds = [round(i * n_items / k) for i in range(k + 1)]
-    futures = [_pool.submit(fn, bounds[i], bounds[i + 1]) for i in range(1, k)]
+    futures = [pool.submit(fn, bounds[i], bounds[i + 1]) for i in range(1, k)]
     fn(bounds[0], bounds[1])                 # the calling thread takes the first chunk
     for f in futures:
         f.result()

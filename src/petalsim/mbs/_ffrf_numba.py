@@ -131,3 +131,90 @@ def modal_residual(x, v, acc, mass, s0, S_phi, B_t, X_l, U0, B_sym, M_ee, K_cros
             s += M_ee[c, m] * acce[m]
             s += 2.0 * etad[m] * (w[0] * K_cross[m, c, 0] + w[1] * K_cross[m, c, 1] + w[2] * K_cross[m, c, 2])
         out[7 + c] = s - ww * trP[c] + omega2[c] * (eta[c] + damping * etad[c])
+
+
+@njit(cache=True, fastmath=False, nogil=True)
+def weld_first(x, C, L, Te, Tb, val, jac):  # pragma: no cover - compiled
+    """Values ``val (6,)`` and Jacobian ``jac (6, n)`` of :class:`ModalWeld`'s equations (the
+    first-order part of :meth:`ModalWeld.jet`): local coordinates body 0:7, frame 7:14, eta 14:.
+    ``Te (3, 3, 4, 4)``, ``Tb (4, 3, 4, 4)``: ``d^2(A(p) s)/dp^2`` of the unit vectors and of the
+    body's carried vectors; ``C (4, 3)``, ``L (4, 3, n_m)``: the frame's carried vectors."""
+    n = jac.shape[1]
+    nm = n - 14
+    pb, pf, eta = x[3:7], x[10:14], x[14:]
+    Jb = np.zeros((4, 3, 4))
+    Jf = np.zeros((4, 3, 4))
+    vb = np.zeros((4, 3))
+    vf = np.zeros((4, 3))
+    U = np.empty((4, 3))
+    for v in range(4):
+        for a in range(3):
+            s = C[v, a]
+            for m in range(nm):
+                s += L[v, a, m] * eta[m]
+            U[v, a] = s
+    for v in range(4):
+        for a in range(3):
+            for b in range(4):
+                sb = 0.0
+                sf = 0.0
+                for c in range(4):
+                    sb += Tb[v, a, b, c] * pb[c]
+                    t = U[v, 0] * Te[0, a, b, c] + U[v, 1] * Te[1, a, b, c] + U[v, 2] * Te[2, a, b, c]
+                    sf += t * pf[c]
+                Jb[v, a, b] = sb
+                Jf[v, a, b] = sf
+            s1 = 0.0
+            s2 = 0.0
+            for b in range(4):
+                s1 += Jb[v, a, b] * pb[b]
+                s2 += Jf[v, a, b] * pf[b]
+            vb[v, a] = 0.5 * s1
+            vf[v, a] = 0.5 * s2
+    for a in range(3):
+        vb[0, a] += x[a]
+        vf[0, a] += x[7 + a]
+    # A_f = rotation matrix of pf: column j of A_f is A(pf) e_j = 0.5 (Te[j] pf) . pf
+    Af = np.empty((3, 3))
+    for a in range(3):
+        for j in range(3):
+            s = 0.0
+            for b in range(4):
+                for c in range(4):
+                    s += Te[j, a, b, c] * pf[b] * pf[c]
+            Af[a, j] = 0.5 * s
+    AL = np.zeros((4, 3, nm))
+    for v in range(4):
+        for a in range(3):
+            for m in range(nm):
+                AL[v, a, m] = Af[a, 0] * L[v, 0, m] + Af[a, 1] * L[v, 1, m] + Af[a, 2] * L[v, 2, m]
+    jac[:, :] = 0.0
+    for a in range(3):
+        val[a] = vb[0, a] - vf[0, a]
+        jac[a, a] = 1.0
+        jac[a, 7 + a] = -1.0
+        for b in range(4):
+            jac[a, 3 + b] = Jb[0, a, b]
+            jac[a, 10 + b] = -Jf[0, a, b]
+        for m in range(nm):
+            jac[a, 14 + m] = -AL[0, a, m]
+    for r in range(3):
+        i = r + 1
+        j = (r + 1) % 3 + 1                       # pairs (1, 2), (2, 3), (3, 1)
+        s = 0.0
+        for a in range(3):
+            s += vb[i, a] * vf[j, a]
+        val[3 + r] = s
+        for b in range(4):
+            sf = 0.0
+            sb = 0.0
+            for a in range(3):
+                sf += vb[i, a] * Jf[j, a, b]
+                sb += vf[j, a] * Jb[i, a, b]
+            jac[3 + r, 10 + b] = sf
+            jac[3 + r, 3 + b] = sb
+        for m in range(nm):
+            s = 0.0
+            for a in range(3):
+                s += vb[i, a] * AL[j, a, m]
+            jac[3 + r, 14 + m] = s

@@ -34,6 +34,7 @@ from .joints import Revolute, RevoluteBatch
 from .pattern import SparsePattern
 from .rotation import rotate_hessian_tensor
 from .shell_group import ShellBlock, ShellGroup
+from ..threads import run_balanced
 
 
 class Assembly:
@@ -303,13 +304,13 @@ class Assembly:
         vals = []
         if self.group is not None:
             vals.append(self.group.iteration_blocks(q, v, a, c_m, c_c, c_k).ravel())
+        tangents = self._shell_tangents(q) if (c_k != 0.0 or c_c != 0.0) else None
         for i, sh in enumerate(self.shells):
             vals.append(c_m * sh.M_data)
-            if c_k == 0.0 and c_c == 0.0:
+            if tangents is None:
                 vals.append(np.zeros(sh.K_rows.size))
                 continue
-            K = sh.tangent(q[sh.sl])
-            vals.append((c_k + c_c * sh.beta) * self._K_values(i, K))
+            vals.append((c_k + c_c * sh.beta) * self._K_values(i, tangents[i]))
         first_only = c_k == 0.0 and c_c == 0.0       # mass-only matrix: no tangents needed
         for f in self.forces:
             g = f.gdofs
@@ -344,6 +345,17 @@ class Assembly:
             vals += [s * jd, s * jd]
         vals.append(diag)
         return self.pattern.assemble(vals)
+
+    def _shell_tangents(self, q):
+        """Every shell's elastic tangent, the shells spread over the threads by their size
+        (the shells are disjoint, and the kernel releases the GIL)."""
+        out = [None] * len(self.shells)
+
+        def one(i):
+            sh = self.shells[i]
+            out[i] = sh.tangent(q[sh.sl])
+        run_balanced(one, [sh.body.n for sh in self.shells])
+        return out
 
     def constraint_residual(self, t, q):
         """``Phi(q, t) (m,)`` only (zero on switched-off rows)."""

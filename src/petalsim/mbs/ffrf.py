@@ -401,12 +401,20 @@ class ModalWeld(DenseConstraint):
         self.Te = np.stack([rotate_hessian_tensor(e) for e in np.eye(3)])  # (3, 3, 4, 4)
         self.Tb = np.stack([rotate_hessian_tensor(v) for v in (s_b, *np.eye(3))])   # (4, 3, 4, 4)
         self.n_loc = len(self.gdofs)
+        self._C_c, self._L_c = (np.ascontiguousarray(a, dtype=float) for a in (self.C, self.L))
+        self._Te_c, self._Tb_c = (np.ascontiguousarray(a, dtype=float) for a in (self.Te, self.Tb))
 
     def jet(self, x, t, second):
         """The six equations' values, Jacobian and (``second``) Hessians over the local
         coordinates (body 0:7, frame 7:14, eta 14:), all four carried vectors of each side at once."""
         from .jet import Jet
         n = self.n_loc
+        if not second:                       # the residuals' path, compiled
+            from ._ffrf_numba import weld_first
+            val, jac = np.empty(6), np.empty((6, n))
+            weld_first(np.ascontiguousarray(x, dtype=float), self._C_c, self._L_c, self._Te_c,
+                       self._Tb_c, val, jac)
+            return Jet(val, jac, None, False)
         pb, pf, eta = x[3:7], x[10:14], x[14:]
         Jb = self.Tb @ pb                                       # (4, 3, 4): d(A_b s)/dp
         vb = 0.5 * (Jb @ pb)

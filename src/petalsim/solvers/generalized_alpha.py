@@ -118,6 +118,8 @@ class Integrator:
         self.s = float(problem.mass_scale)
         self._L = float(np.max(self.scale)) if self.n else 1.0
         self.linear_solver = resolve_linear_solver(newton.linear_solver)
+        # counted work makes the reuse decisions reproducible; the solves are then made so too
+        self._reproducible = newton.factorization_cost is not None
         self._lu = None
         self._lu_key = None
         self._need_refactor = True
@@ -154,7 +156,7 @@ class Integrator:
         if not np.all(np.isfinite(A.data)):
             raise _StepFailure("iteration matrix is not finite", Status.NONFINITE)
         previous, self._lu = self._lu, None
-        self._lu = factorize(A, self.linear_solver, previous)
+        self._lu = factorize(A, self.linear_solver, previous, self._reproducible)
         self._lu_key = key
         self._need_refactor = False
         self.stats["n_factorizations"] += 1
@@ -163,7 +165,7 @@ class Integrator:
 
     def _factorize(self, A):
         """Factors of a matrix apart from the Newton iteration's (initial conditions, projections)."""
-        return factorize(A, self.linear_solver)
+        return factorize(A, self.linear_solver, reproducible=self._reproducible)
 
     def _weights(self, q):
         return self.newton.tol * np.maximum(self.scale, np.abs(q))

@@ -49,17 +49,18 @@ def resolve_linear_solver(name: str) -> str:
     return name
 
 
-def factorize(A: sp.spmatrix, solver: str = "superlu", previous=None):
+def factorize(A: sp.spmatrix, solver: str = "superlu", previous=None, reproducible: bool = False):
     """Factors of ``A`` by ``solver`` (a resolved name, see :func:`resolve_linear_solver`).
     ``previous``: factors this call may overwrite (PARDISO then keeps their symbolic analysis
-    when the pattern is the same). A PARDISO factorization that fails the residual check of
-    :class:`Factorization` falls back to SuperLU."""
+    when the pattern is the same). ``reproducible``: bit-identical repeated solves (SuperLU
+    always; PARDISO at twice the solve cost). A PARDISO factorization that fails the residual
+    check of :class:`Factorization` falls back to SuperLU."""
     if solver == "pardiso":
         from .pardiso import PardisoFactorization
-        if isinstance(previous, PardisoFactorization):
+        if isinstance(previous, PardisoFactorization) and previous.reproducible == reproducible:
             fac = previous.refactor(A)
         else:
-            fac = PardisoFactorization(A)
+            fac = PardisoFactorization(A, reproducible)
         if _accurate(A, fac, Factorization.check_tol):
             return fac
     return Factorization(A)

@@ -33,7 +33,8 @@ class NewtonOptions:
     factorization_cost : the cost of a factorization in Newton iterations for the reuse
         decisions; ``None`` (default) measures both with the wall clock, so two runs agree to the
         Newton tolerance but not bit for bit (the machine's load moves the decisions); a number
-        (e.g. 30) makes every decision, and so the run, reproducible bit for bit.
+        (e.g. 30) makes every decision, and so the run, reproducible bit for bit (PARDISO then
+        runs in its reproducible mode, at about twice the cost of a solve).
     linear_solver : the sparse LU of the iteration matrix: ``"auto"`` (default: PARDISO when the
         optional ``petalsim[pardiso]`` is installed, else SuperLU), ``"superlu"`` or
         ``"pardiso"`` (:mod:`petalsim.solvers.linalg`). They agree to the Newton tolerance.

@@ -45,7 +45,7 @@ def _library():
     return _lib
 
 
-def _iparm() -> np.ndarray:
+def _iparm(reproducible: bool) -> np.ndarray:
     """PARDISO's integer settings (0-based here, 1-based in Intel's manual)."""
     ip = np.zeros(64, dtype=np.int32)
     ip[0] = 1      # settings given here, not the defaults
@@ -55,6 +55,9 @@ def _iparm() -> np.ndarray:
     ip[10] = 1     # scaling ...
     ip[12] = 1     # ... and maximum weighted matching (saddle-point matrices)
     ip[17] = -1    # report the factors' nonzeros
+    # conditional numerical reproducibility at this thread count: bit-identical repeated runs,
+    # at twice the cost of a solve (without it the parallel solve's sums are ordered by timing)
+    ip[33] = threads.get_threads() if reproducible else 0
     ip[34] = 1     # zero-based indices
     return ip
 
@@ -68,16 +71,20 @@ class PardisoFactorization:
 
     Same interface as :class:`petalsim.solvers.linalg.Factorization` (``solve``, ``nnz``,
     ``settings``). The factors live in MKL's memory until the object is deleted.
+    ``reproducible``: repeated solves with the same thread count give identical bits (PARDISO's
+    conditional numerical reproducibility; solves cost about twice as much); without it they
+    agree to round-off (~1e-15).
     """
 
     settings = {"solver": "pardiso"}
 
-    def __init__(self, A: sp.spmatrix):
+    def __init__(self, A: sp.spmatrix, reproducible: bool = False):
         self._pt = None
         fn, set_threads, pt_type = _library()
         self._fn, self._set_threads = fn, set_threads
         self._pt_ctype, self._pt = pt_type[0], np.zeros(64, dtype=pt_type[1])
-        self._iparm = _iparm()
+        self.reproducible = bool(reproducible)
+        self._iparm = _iparm(reproducible)
         self._analysed = False
         self.refactor(A)
 
