@@ -130,3 +130,26 @@ def test_framed_joint_acceleration_output_equals_the_jet_hessian():
         ang, rate, got = _framed_angle_rates(j, x, v, acc)
         assert got == pytest.approx(ref, rel=1e-8, abs=1e-12)
         assert rate == pytest.approx(th.jac[0] @ v, rel=1e-12) and ang == pytest.approx(th.val[0], abs=1e-14)
+
+
+def test_batched_joint_outputs_equal_the_per_joint_ones():
+    """Two framed revolutes in one RevoluteBatch: the output's batched angles, rates and
+    accelerations equal the per-joint path (closed-form gradients + Jet-free curvature) to 1e-8."""
+    import petalsim as ps
+    from petalsim.mbs.assembly import _batch_angle_rates, _framed_angle_rates
+    s = ps.System(gravity=None)
+    a = s.add_rigid_body(3.0, np.diag([0.2, 0.3, 0.4]), (0.0, 0.0, 0.0))
+    b = s.add_rigid_body(1.0, np.diag([0.1, 0.1, 0.05]), (0.5, 0.0, 0.0))
+    c = s.add_rigid_body(1.0, np.diag([0.1, 0.15, 0.2]), (0.0, 0.5, 0.0))
+    s.add_revolute(a, b, point=(0.25, 0.0, 0.0), axis=(0.0, 0.3, 1.0))
+    s.add_revolute(a, c, point=(0.0, 0.25, 0.0), axis=(1.0, 0.0, 0.2))
+    p = s.compile()
+    assert p._rev is not None and len(p._rev.joints) == 2
+    rng = np.random.default_rng(5)
+    q = p.q0 + 0.05 * rng.normal(size=p.n)
+    v, acc = rng.normal(size=p.n), rng.normal(size=p.n)
+    got = _batch_angle_rates(p._rev, q, v, acc)
+    for j in p.joints:
+        g = j.gdofs
+        want = _framed_angle_rates(j, q[g], v[g], acc[g])
+        assert got[id(j)] == pytest.approx(want, rel=1e-8, abs=1e-12)

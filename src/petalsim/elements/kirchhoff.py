@@ -131,7 +131,7 @@ class SurfaceRule:
 
     def positions(self, q: np.ndarray) -> np.ndarray:
         c = np.asarray(q, dtype=float).reshape(-1, 3)[self.ecoef]
-        return np.einsum("eqk,ekc->eqc", self.shape, c).reshape(-1, 3)
+        return np.matmul(self.shape, c).reshape(-1, 3)
 
 
 class KirchhoffShell:

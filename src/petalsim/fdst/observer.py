@@ -79,8 +79,14 @@ class FdstObserver:
         """ANCF coordinates of sub-mirror ``i`` (0 = C, 1..8 = A1..A8): its own, or those
         equivalent to a hybrid-coordinate petal's frame pose and modal coordinates."""
         if i in self.modal:
+            cached = getattr(self, "_modal_coords", None)   # set only during __call__
+            if cached is not None and cached[0] is q and i in cached[1]:
+                return cached[1][i]
             b, fsl = self.modal[i]
-            return b.ancf_coordinates(q[fsl], q[self.slices[i]])
+            c = b.ancf_coordinates(q[fsl], q[self.slices[i]])
+            if cached is not None and cached[0] is q:
+                cached[1][i] = c
+            return c
         return q[self.slices[i]]
 
     def _nodes(self, q, i):
@@ -120,6 +126,13 @@ class FdstObserver:
         self.initial["sat"] = self.satellite_position(q)
 
     def __call__(self, t, q, v, acc, outputs, newton_it, with_surface):
+        self._modal_coords = (q, {})     # each modal sub-mirror's coordinates once per output
+        try:
+            return self._observe(t, q, v, acc, outputs, newton_it, with_surface)
+        finally:
+            self._modal_coords = None
+
+    def _observe(self, t, q, v, acc, outputs, newton_it, with_surface):
         if self.initial is None:
             self._start(q)
         pos = [self._nodes(q, i)[:, 0, :] for i in range(9)]

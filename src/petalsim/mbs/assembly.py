@@ -346,6 +346,11 @@ class Assembly:
         vals.append(diag)
         return self.pattern.assemble(vals)
 
+    def _batched_angle_rates(self, q, v, a) -> dict:
+        if self._rev is None:
+            return {}
+        return _batch_angle_rates(self._rev, q, v, a)
+
     def _shell_tangents(self, q):
         """Every shell's elastic tangent, the shells spread over the threads by their size
         (the shells are disjoint, and the kernel releases the GIL)."""
@@ -481,9 +486,12 @@ class Assembly:
         nj = len(self.joints)
         ang, rate, acc, tau = np.zeros(nj), np.zeros(nj), np.zeros(nj), np.zeros(nj)
         force = np.zeros((nj, 3))
+        batched = self._batched_angle_rates(q, v, a)
         for i, j in enumerate(self.joints):
             g = j.gdofs
-            if j.mode == "framed":
+            if id(j) in batched:
+                ang[i], rate[i], acc[i] = batched[id(j)]
+            elif j.mode == "framed":
                 ang[i], rate[i], acc[i] = _framed_angle_rates(j, q[g], v[g], a[g])
             else:
                 th = j.angle(q[g], True)
@@ -541,6 +549,25 @@ class Assembly:
                              "(e.g. do not fix a body that a joint already fixes, or close a loop "
                              "of revolute joints with a spherical joint)")
         return True
+
+
+def _batch_angle_rates(batch, q, v, a):
+    """:func:`_framed_angle_rates` of every joint of a :class:`RevoluteBatch` in three compiled
+    calls: ``{id(joint): (angle, rate, acceleration)}``."""
+    idx = np.concatenate([batch.ia, batch.ib], axis=1)                  # (J, 14)
+    th, grad = batch.angles(q)
+    vl, al = v[idx], a[idx]
+    speed = float(np.max(np.abs(vl))) if vl.size else 0.0
+    curv = np.zeros(len(th))
+    if speed > 0.0:
+        eps = 1e-5 / speed
+        gp = batch.evaluate(q + eps * v)[3]
+        gm = batch.evaluate(q - eps * v)[3]
+        curv = np.einsum("ji,ji->j", gp - gm, vl) / (2.0 * eps)
+    batch.prepare()
+    rate = np.einsum("ji,ji->j", grad, vl)
+    acc = np.einsum("ji,ji->j", grad, al) + curv
+    return {id(j): (float(th[k]), float(rate[k]), float(acc[k])) for k, j in enumerate(batch.joints)}
 
 
 def _framed_angle_rates(joint, x, v, a):

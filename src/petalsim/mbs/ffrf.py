@@ -209,7 +209,16 @@ class ModalBody:
 
     def mass_matrix(self, x):
         """``M (7 + n_m, 7 + n_m)`` over (R, p, eta) of the shell's material (the frame body's own
-        mass is the frame's)."""
+        mass is the frame's). The last one is kept: the outputs ask for it several times at one
+        state (energy, momenta); callers must not modify it."""
+        cached = getattr(self, "_M_cache", None)
+        if cached is not None and np.array_equal(cached[0], x):
+            return cached[1]
+        M = self._mass_matrix(x)
+        self._M_cache = (np.array(x, dtype=float), M)
+        return M
+
+    def _mass_matrix(self, x):
         p, eta = x[3:7], x[7:]
         A, G = rotation_matrix(p), G_matrix(p)
         S, J, _, M_we = (a[0] for a in self._invariants(eta[None]))
