@@ -280,7 +280,14 @@ def bench_scaling(quick):
     pm = float(np.polyfit(np.log(N), np.log(cm), 1)[0])
     big = N >= 5e3
     p_big = float(np.polyfit(np.log(N[big]), np.log(c[big]), 1)[0]) if big.sum() >= 2 else None
-    print(f"\nscaling: cost per step (mean over {window} steps after {warm}; plate problem)")
+    # per Newton iteration (a residual and a solve): the step's cost without the iteration count,
+    # which the LU-reuse economics raise on large plates (a dear factorization is reused longer)
+    ci = c / np.maximum([r["newton_per_step"] for r in rows], 1e-300)
+    p_it = float(np.polyfit(np.log(N), np.log(ci), 1)[0])
+    p_it_big = float(np.polyfit(np.log(N[big]), np.log(ci[big]), 1)[0]) if big.sum() >= 2 else None
+    from petalsim.solvers.linalg import resolve_linear_solver
+    solver = resolve_linear_solver("auto")
+    print(f"\nscaling: cost per step (mean over {window} steps after {warm}; plate problem; linear solver {solver})")
     print(f"{'n':>4s} {'N':>8s} {'ms/step':>10s} {'median':>9s} {'Newton':>7s} {'fact':>5s} "
           f"{'LU [s]':>8s} {'nnz(LU)':>10s}")
     for r in rows:
@@ -288,8 +295,11 @@ def bench_scaling(quick):
               f"{r['newton_per_step']:7.2f} {r['factorizations']:5d} {r['factorization_s']:8.3f} {r['lu_nnz']:10d}")
     print(f"fitted exponent: cost ~ N^{p:.3f} (mean), N^{pm:.3f} (median steps)"
           + (f", N^{p_big:.3f} for N >= 5e3" if p_big is not None else ""))
-    rec = {"benchmark": "scaling", **_meta(quick), "results": rows, "exponent_mean": p,
-           "exponent_median": pm, "exponent_large": p_big}
+    print(f"per Newton iteration: cost ~ N^{p_it:.3f}"
+          + (f", N^{p_it_big:.3f} for N >= 5e3" if p_it_big is not None else ""))
+    rec = {"benchmark": "scaling", **_meta(quick), "linear_solver": solver, "results": rows,
+           "exponent_mean": p, "exponent_median": pm, "exponent_large": p_big,
+           "exponent_per_iteration": p_it, "exponent_per_iteration_large": p_it_big}
     _write("scaling", quick, rec)
     return rec
 

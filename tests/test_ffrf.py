@@ -72,8 +72,9 @@ def test_inertial_forces_are_the_ancf_shells_projected():
 
 def test_compiled_residual_equals_the_array_form():
     """The compiled one-state residual (the Newton path) against the batched array expressions
-    (the tangents' path, checked above against the ANCF shell): equal to 1e-12 at random states,
-    Euler parameters off the unit sphere and modal damping included."""
+    (checked above against the ANCF shell): equal to 1e-12 at random states, Euler parameters off
+    the unit sphere and modal damping included; so are the tangents by compiled differences and
+    by the batched ones (1e-9: round-off over the 1e-6 difference steps)."""
     el, nodes, P, A = petal(3, 4)
     s = ps.System(gravity=None)
     frame = s.add_rigid_body(2e-4, np.eye(3) * 1e-6, P.mean(axis=0), orientation=A)
@@ -85,6 +86,10 @@ def test_compiled_residual_equals_the_array_form():
         x[7:] *= 1e-3
         ref = body.batch_residual(x[None], v[None], a[None])[0]
         assert np.abs(body.residual(x, v, a) - ref).max() <= 1e-12 * np.abs(ref).max()
+        K, C = body.tangents(x, v, a)                  # the tangents: compiled and batched
+        K0, C0 = body._batched_tangents(x, v, a, None, *body._fd_steps(v))
+        assert np.abs(K - K0).max() <= 1e-9 * np.abs(K0).max()      # measured 2e-11
+        assert np.abs(C - C0).max() <= 1e-13 * np.abs(C0).max()     # measured 1e-15
 
 
 def test_zero_modes_move_as_the_engines_rigid_body():

@@ -62,3 +62,25 @@ def test_piston_tip_tilt_removal_and_rigid_fit():
     from scipy.spatial.transform import Rotation
     Q = Rotation.from_rotvec([0.3, -0.2, 0.9]).as_matrix()
     assert mt.surface_rms(X, N, X @ Q.T + [0.1, 2.0, -3.0], w) < 1e-13
+
+
+def test_batched_surface_rms_equals_one_at_a_time():
+    """The output's batched rigid fits: each surface's RMS equals :func:`surface_rms` (1e-12),
+    a rigidly moved one is zero, a bent one is not."""
+    from scipy.spatial.transform import Rotation
+    rng = np.random.default_rng(8)
+    items = []
+    for k in range(4):
+        xy = rng.uniform(-0.5, 0.5, (200 + 50 * k, 2))
+        X = np.column_stack([xy, (xy ** 2).sum(1) / 4])
+        N = np.tile([0.0, 0.0, 1.0], (len(X), 1))
+        w = rng.uniform(0.5, 2.0, len(X))
+        Q = Rotation.from_rotvec(rng.normal(size=3)).as_matrix()
+        x = X @ Q.T + rng.normal(size=3)
+        if k % 2:
+            x = x + 1e-4 * (xy[:, :1] ** 2) @ Q[:, 2:].T          # a bend along the normal
+        items.append((X, N, x, w))
+    got = mt.surface_rms_many(items)
+    want = [mt.surface_rms(*it) for it in items]
+    assert got == pytest.approx(want, rel=1e-12, abs=1e-15)
+    assert got[0] < 1e-13 and got[2] < 1e-13 and got[1] > 1e-6 and got[3] > 1e-6

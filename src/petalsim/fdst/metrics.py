@@ -88,6 +88,32 @@ def surface_rms(X: np.ndarray, N: np.ndarray, x: np.ndarray, w: np.ndarray | Non
     return float(np.sqrt(np.sum(w * dev ** 2) / np.sum(w)))
 
 
+def surface_rms_many(items) -> np.ndarray:
+    """:func:`surface_rms` of several surfaces ``items = [(X, N, x, w), ...]`` (``(n_i, 3)``
+    points, normals, current points and ``(n_i,)`` weights each), the rigid fits' SVDs in one
+    batched call (the output path evaluates the nine sub-mirrors at every frame)."""
+    H, cXs, cxs = [], [], []
+    for X, _, x, w in items:
+        wn = w / w.sum()
+        cX, cx = wn @ X, wn @ x
+        H.append((X - cX).T @ ((x - cx) * wn[:, None]))
+        cXs.append(cX)
+        cxs.append(cx)
+    U, _, Vt = np.linalg.svd(np.array(H))
+    V, Ut = np.swapaxes(Vt, 1, 2), np.swapaxes(U, 1, 2)
+    d = np.sign(np.linalg.det(V @ Ut))
+    D = np.zeros((len(items), 3, 3))
+    D[:, 0, 0] = D[:, 1, 1] = 1.0
+    D[:, 2, 2] = d
+    R = V @ D @ Ut
+    out = np.empty(len(items))
+    for k, (X, N, x, w) in enumerate(items):
+        t = cxs[k] - R[k] @ cXs[k]
+        dev = np.einsum("ij,ij->i", (x - t) @ R[k] - X, N)
+        out[k] = np.sqrt(np.sum(w * dev ** 2) / np.sum(w))
+    return out
+
+
 def paraboloid_deviation(y: np.ndarray, focal_length: float) -> np.ndarray:
     """Signed distance ``(n,)`` [m] of points ``y (n, 3)`` (in the frame of the ideal mirror:
     vertex at the origin, axis +z) from the paraboloid ``z = r^2/(4f)`` along its normal, positive

@@ -179,8 +179,8 @@ class FdstObserver:
     def surface_figures(self, q, angles, t_hub, R_hub) -> dict:
         """Per sub-mirror and whole-aperture surface RMS (area integrals at quadrature points)."""
         pts = [rule.positions(self.coords(q, i)) for i, rule in enumerate(self.rules)]
-        rms = np.array([mt.surface_rms(rule.points.reshape(-1, 3), rule.normals.reshape(-1, 3), x,
-                                       rule.weights.ravel()) for rule, x in zip(self.rules, pts)])
+        rms = mt.surface_rms_many([(rule.points.reshape(-1, 3), rule.normals.reshape(-1, 3), x,
+                                    rule.weights.ravel()) for rule, x in zip(self.rules, pts)])
         deployed = np.abs(angles) <= mt.DEPLOYED_TOLERANCE
         total = total_ptt = np.nan
         optics = ApertureOptics.undeployed(self.optics_spec.n_zernike)

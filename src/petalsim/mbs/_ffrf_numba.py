@@ -218,3 +218,31 @@ def weld_first(x, C, L, Te, Tb, val, jac):  # pragma: no cover - compiled
             for a in range(3):
                 s += vb[i, a] * AL[j, a, m]
             jac[3 + r, 14 + m] = s
+
+
+@njit(cache=True, fastmath=False, nogil=True)
+def modal_tangents(x, v, acc, h, hv, mass, s0, S_phi, B_t, X_l, U0, B_sym, M_ee, K_cross, omega2,
+                   damping, K, C):  # pragma: no cover - compiled
+    """``K = d(residual)/dx`` and ``C = d(residual)/dv`` by central differences of
+    :func:`modal_residual` (steps ``h``, ``hv`` per coordinate), written into ``K, C (n, n)``:
+    the terms of :meth:`ModalBody.tangents` without gravity, one state at a time."""
+    n = x.shape[0]
+    rp = np.empty(n)
+    rm = np.empty(n)
+    xp = x.copy()
+    vp = v.copy()
+    for j in range(n):
+        xp[j] = x[j] + h[j]
+        modal_residual(xp, v, acc, mass, s0, S_phi, B_t, X_l, U0, B_sym, M_ee, K_cross, omega2, damping, rp)
+        xp[j] = x[j] - h[j]
+        modal_residual(xp, v, acc, mass, s0, S_phi, B_t, X_l, U0, B_sym, M_ee, K_cross, omega2, damping, rm)
+        xp[j] = x[j]
+        for i in range(n):
+            K[i, j] = (rp[i] - rm[i]) / (2.0 * h[j])
+        vp[j] = v[j] + hv[j]
+        modal_residual(x, vp, acc, mass, s0, S_phi, B_t, X_l, U0, B_sym, M_ee, K_cross, omega2, damping, rp)
+        vp[j] = v[j] - hv[j]
+        modal_residual(x, vp, acc, mass, s0, S_phi, B_t, X_l, U0, B_sym, M_ee, K_cross, omega2, damping, rm)
+        vp[j] = v[j]
+        for i in range(n):
+            C[i, j] = (rp[i] - rm[i]) / (2.0 * hv[j])

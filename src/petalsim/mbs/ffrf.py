@@ -280,11 +280,29 @@ class ModalBody:
         the velocities, so the velocity differences are exact; steps 1e-6 of each coordinate's
         scale for the positions); ``g (3,)`` the gravity, if any."""
         n = 7 + self.n
+        h, hv = self._fd_steps(v)
+        if g is None or not np.any(g):                 # no gravity: the compiled differences
+            from ._ffrf_numba import modal_tangents
+            K, C = np.empty((n, n)), np.empty((n, n))
+            modal_tangents(np.ascontiguousarray(x, dtype=float), np.ascontiguousarray(v, dtype=float),
+                           np.ascontiguousarray(a, dtype=float), h, hv, self.mass, self.s0, self._S_phi_c,
+                           self._B_t_c, self._X_l, self.U0, self._B_sym, self._M_ee_c, self._K_cross_c,
+                           self.omega2, self.damping, K, C)
+            return K, C
+        return self._batched_tangents(x, v, a, g, h, hv)
+
+    def _fd_steps(self, v):
+        """Difference steps of :meth:`tangents`: positions 1e-6 of each coordinate's scale,
+        velocities the scale (or the speed)."""
+        n = 7 + self.n
         scale = np.ones(n)
         scale[:3] = max(1e-3, float(np.abs(self.C0[0::3]).max()))
         scale[7:] = 1e-3 * np.sqrt(self.mass) * scale[0] if self.n else 1.0
-        h = 1e-6 * scale
-        hv = np.maximum(scale, np.abs(v))
+        return 1e-6 * scale, np.maximum(scale, np.abs(v))
+
+    def _batched_tangents(self, x, v, a, g, h, hv):
+        """:meth:`tangents` from one batched :meth:`batch_residual` call (with gravity)."""
+        n = 7 + self.n
         E = np.eye(n)
         X = np.concatenate([x + E * h[:, None], x - E * h[:, None], np.repeat(x[None], 2 * n, axis=0)])
         V = np.concatenate([np.repeat(v[None], 2 * n, axis=0), v + E * hv[:, None], v - E * hv[:, None]])
