@@ -133,3 +133,20 @@ def test_superlu_factorization_is_the_fallback():
     b = np.array([1.0, 2.0, 3.0])
     x = linalg.factorize(A, "superlu").solve(b)
     assert np.abs(A @ x - b).max() < 1e-14
+
+
+@needs_pardiso
+def test_pardiso_takes_csc_and_csr_of_a_nonsymmetric_matrix():
+    """A nonsymmetric matrix given by columns (solved as the transposed system of its CSC
+    arrays) or by rows: the same solution, residual 1e-13; switching formats re-analyses."""
+    rng = np.random.default_rng(9)
+    A = sp.random(300, 300, density=0.02, random_state=1) + sp.diags(4.0 + rng.random(300))
+    A = A + sp.triu(sp.random(300, 300, density=0.01, random_state=2), 1)     # not symmetric
+    b = rng.standard_normal(300)
+    fac = pardiso.PardisoFactorization(A.tocsc())
+    x1 = fac.solve(b)
+    x2 = fac.refactor(A.tocsr()).solve(b)
+    x3 = fac.refactor(A.tocsc()).solve(b)
+    for x in (x1, x2, x3):
+        assert np.abs(A @ x - b).max() <= 1e-13 * np.abs(b).max() * 10
+    assert fac.refactorizations == 0                  # each format change was a new analysis

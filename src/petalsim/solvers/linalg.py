@@ -53,15 +53,18 @@ def factorize(A: sp.spmatrix, solver: str = "superlu", previous=None, reproducib
     """Factors of ``A`` by ``solver`` (a resolved name, see :func:`resolve_linear_solver`).
     ``previous``: factors this call may overwrite (PARDISO then keeps their symbolic analysis
     when the pattern is the same). ``reproducible``: bit-identical repeated solves (SuperLU
-    always; PARDISO at twice the solve cost). A PARDISO factorization that fails the residual
-    check of :class:`Factorization` falls back to SuperLU."""
+    always; PARDISO at twice the solve cost). A PARDISO factorization of a new pattern, or one
+    with perturbed pivots, that fails the residual check of :class:`Factorization` falls back to
+    SuperLU."""
     if solver == "pardiso":
         from .pardiso import PardisoFactorization
         if isinstance(previous, PardisoFactorization) and previous.reproducible == reproducible:
             fac = previous.refactor(A)
         else:
             fac = PardisoFactorization(A, reproducible)
-        if _accurate(A, fac, Factorization.check_tol):
+        # checked on a new pattern and whenever PARDISO had to perturb pivots; a refactorization
+        # of a checked pattern without perturbations is the same elimination with new values
+        if (fac.refactorizations > 0 and fac.perturbed_pivots == 0) or _accurate(A, fac, Factorization.check_tol):
             return fac
     return Factorization(A)
 

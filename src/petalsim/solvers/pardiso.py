@@ -86,11 +86,13 @@ class PardisoFactorization:
         self.reproducible = bool(reproducible)
         self._iparm = _iparm(reproducible)
         self._analysed = False
+        self._transposed = False
+        self.refactorizations = 0      # numeric refactorizations since the last analysis
         self.refactor(A)
 
     # the pattern arrays of the analysed matrix (a new pattern needs a new analysis)
-    def _same_pattern(self, A) -> bool:
-        return (self._analysed and A.indptr.shape == self._indptr.shape
+    def _same_pattern(self, A, transposed) -> bool:
+        return (self._analysed and transposed == self._transposed and A.indptr.shape == self._indptr.shape
                 and A.indices.shape == self._indices.shape
                 and np.array_equal(A.indptr, self._indptr) and np.array_equal(A.indices, self._indices))
 
@@ -98,18 +100,24 @@ class PardisoFactorization:
         """Factorize ``A`` in place of the current factors (the symbolic analysis is kept when
         ``A`` has the pattern of the last matrix); returns ``self``."""
         from .linalg import SingularMatrixError
-        A = A.tocsr() if not sp.isspmatrix_csr(A) else A
+        # a CSC matrix is the CSR matrix of A^T: factorized as given, solved transposed
+        transposed = sp.isspmatrix_csc(A)
+        if not (transposed or sp.isspmatrix_csr(A)):
+            A = A.tocsr()
         if not A.has_sorted_indices:
             A = A.copy()
             A.sort_indices()
         if not np.all(np.isfinite(A.data)):
             raise SingularMatrixError("iteration matrix has non-finite entries")
         self.n = A.shape[0]
-        same = self._same_pattern(A)
+        same = self._same_pattern(A, transposed)
+        self.refactorizations = self.refactorizations + 1 if same else 0
         if not same:
             if self._analysed:
                 self._call(-1, None)
                 self._pt[:] = 0
+            self._transposed = transposed
+            self._iparm[11] = 2 if transposed else 0      # solve A^T x = b of the given rows
             self._indptr = A.indptr.astype(np.int32)
             self._indices = A.indices.astype(np.int32)
         self._data = np.ascontiguousarray(A.data, dtype=float)
@@ -146,7 +154,8 @@ class PardisoFactorization:
         return x
 
     def solve(self, b: np.ndarray) -> np.ndarray:
-        """``x`` with ``A x = b``. The matrix is stored by rows, PARDISO's convention."""
+        """``x`` with ``A x = b`` (a CSC ``A`` was given to PARDISO as the rows of ``A^T``, whose
+        transposed system this solves)."""
         return self._call(33, b)
 
     @property
