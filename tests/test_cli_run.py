@@ -278,3 +278,19 @@ def test_presets_and_schema_commands(capsys):
     for key in ("geometry.aperture_radius", "petals.<A1..A8>.drive", "elastic.stiffness",
                 "servo.law", "simulation.dt", "output.vtu_every"):
         assert key in text
+
+
+def test_fast_variant_sets_every_sub_mirror_hybrid_and_adaptive_steps(tmp_path):
+    """`petalsim run --fast` (and ps.fast): every sub-mirror by hybrid coordinates, adaptive
+    steps, nothing else changed; written with --save-scenario."""
+    import petalsim as ps
+    from petalsim.cli import main
+    base = ps.get_preset("all-petals")
+    sc = ps.fast(base)
+    assert sc.center.method == "hcm" and all(getattr(sc.petals, n).method == "hcm" for n in
+                                              ("A1", "A2", "A3", "A4", "A5", "A6", "A7", "A8"))
+    assert sc.simulation.step_control == "adaptive" and sc.simulation.dt == base.simulation.dt
+    assert ps.fast(sc) == sc
+    path = tmp_path / "fast.toml"
+    assert main(["run", "--preset", "all-petals", "--fast", "--save-scenario", str(path)]) == 0
+    assert ps.load_scenario(path) == sc

@@ -18,7 +18,7 @@ from .mbs import System
 from .mbs.results import Results
 from .solvers import NewtonOptions, Status
 from .fdst.scenario import Scenario, load_scenario
-from .fdst.presets import PRESETS, get_preset
+from .fdst.presets import PRESETS, fast, get_preset
 from .fdst.run import run
 from .fdst.modes import modes
 from .io.netcdf import open_results

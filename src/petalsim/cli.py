@@ -108,6 +108,9 @@ def _load_scenario_for_run(args):
     from .fdst.run import resolve_scenario
 
     sc = _scenario_arg(args)
+    if getattr(args, "fast", False):
+        from .fdst.presets import fast
+        sc = fast(sc)
     if args.t_end is not None:
         try:
             sc = resolve_scenario(sc, args.t_end)
@@ -302,8 +305,11 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--force", action="store_true",
                    help="replace the results of an earlier run in a non-empty --out folder")
     r.add_argument("--threads", metavar="N",
-                   help="threads of the shell kernel (default: PETALSIM_THREADS, else every core); "
-                        "results do not depend on it")
+                   help="threads of the shell kernel and the sparse solver (default: "
+                        "PETALSIM_THREADS, else every core); results agree to 1e-10 whatever it is")
+    r.add_argument("--fast", action="store_true",
+                   help="every sub-mirror by hybrid coordinates and adaptive steps (the sweep "
+                        "setting: faster than real time on all-petals, peak Q0 within 1%% of the ANCF run)")
     r.set_defaults(func=_cmd_run)
     mo = sub.add_parser("modes", help="natural frequencies and mode shapes of the telescope at an opening, no run",
                         description="Natural frequencies and mode shapes of the constrained telescope "

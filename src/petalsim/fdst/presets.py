@@ -88,3 +88,16 @@ def get_preset(name: str) -> Scenario:
         raise InputError(f"preset: no preset {name!r}; the presets are {', '.join(PRESETS)} "
                          "(petalsim presets)")
     return PRESETS[name].scenario()
+
+
+def fast(scenario: Scenario) -> Scenario:
+    """The scenario's fast variant, for sweeps: every sub-mirror by hybrid coordinates (its
+    ``hcm.n_modes`` fixed-interface modes of the scenario's own mesh, plus the interfaces'
+    constraint modes) and error-controlled steps (``simulation.tolerance``). On the all-petals
+    preset this runs faster than real time with the peak Q0 within 1% of the fixed-step ANCF run
+    (``benchmarks/README.md``); its limit is the modal bodies' linearity (docs/model.md)."""
+    from .names import PETALS
+    return scenario.updated({"center": {"method": "hcm"},
+                             "petals": {n: {"method": "hcm"} for n in PETALS},
+                             "simulation": {"step_control": "adaptive"}})
+
