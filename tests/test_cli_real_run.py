@@ -212,10 +212,8 @@ def test_rerun_into_the_same_folder_needs_force(real_run, tmp_path):
     assert len(stderr.splitlines()) == 1 and "--force" in stderr and str(out) in stderr
     assert results.read_bytes() == before and results.stat().st_mtime_ns == mtime
     assert sorted(p.relative_to(out) for p in out.rglob("*")) == listing
-    # with --force the run replaces them: the same run again (not bit for bit: the Newton reuse
-    # decisions weigh measured wall times, so a rerun may take old or fresh factors elsewhere,
-    # and on this coarse 4 ms run that can move a step cut (t = 0.046 s: 8e-4 of the Q0 peak;
-    # without a moved cut the runs agree to ~1e-9); 5e-3 of each quantity's peak here)
+    # with --force the run replaces them: the same results (not bit for bit: a rerun differs
+    # by ~1e-9 relative, round-off of the parallel assembly; 1e-6 of each quantity's peak here)
     rc, stdout, stderr = run_cli("run", real_run.scenario, "--out", out, "--force")
     assert rc == 0, stderr
     assert _summary(stdout)[0].startswith("petalsim: completed: reached t_end = 0.08 s")
@@ -223,7 +221,7 @@ def test_rerun_into_the_same_folder_needs_force(real_run, tmp_path):
     assert again.attrs["status"] == "completed"
     for name in ("opening_angle", "q0_deformation", "pointing_deviation", "surface_rms"):
         ref = real_run.ds[name].values
-        np.testing.assert_allclose(again[name].values, ref, rtol=0, atol=5e-3 * np.nanmax(np.abs(ref)), err_msg=name)
+        np.testing.assert_allclose(again[name].values, ref, rtol=0, atol=1e-6 * np.nanmax(np.abs(ref)), err_msg=name)
     assert len(list((out / "vtu").glob("mirror_*.vtu"))) == 6
 
 

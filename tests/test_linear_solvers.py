@@ -150,3 +150,29 @@ def test_pardiso_takes_csc_and_csr_of_a_nonsymmetric_matrix():
     for x in (x1, x2, x3):
         assert np.abs(A @ x - b).max() <= 1e-13 * np.abs(b).max() * 10
     assert fac.refactorizations == 0                  # each format change was a new analysis
+
+
+@needs_pardiso
+def test_pardiso_factors_with_perturbed_pivots_must_be_nearly_exact(monkeypatch):
+    """PARDISO factors with perturbed pivots whose residual is 1e-6 (it can reach 1e-4: Newton
+    then crawls and cuts steps) are replaced by SuperLU's; exact ones are kept."""
+    s, _, _ = _hub_and_plate()
+    p = s.compile()
+    A = p.iteration_matrix(0.0, p.q0, p.v0, np.zeros(p.n), np.zeros(p.m), 1.0, 0.5, 1e-6, 1.0)
+
+    class Perturbed(pardiso.PardisoFactorization):
+        error = 0.0
+
+        def refactor(self, A):
+            super().refactor(A)
+            self.perturbed_pivots = 2
+            return self
+
+        def solve(self, b):
+            x = super().solve(b)
+            return x * (1.0 + self.error * np.cos(np.arange(x.size)))
+
+    monkeypatch.setattr(pardiso, "PardisoFactorization", Perturbed)
+    assert isinstance(linalg.factorize(A, "pardiso"), Perturbed)              # exact: kept
+    Perturbed.error = 1e-6
+    assert isinstance(linalg.factorize(A, "pardiso"), linalg.Factorization)   # SuperLU

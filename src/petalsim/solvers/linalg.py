@@ -49,6 +49,10 @@ def resolve_linear_solver(name: str) -> str:
     return name
 
 
+#: largest max-norm residual (relative to |A| |x| + |b|) of PARDISO factors with perturbed pivots
+PERTURBED_CHECK_TOL = 1e-10
+
+
 def factorize(A: sp.spmatrix, solver: str = "superlu", previous=None, reproducible: bool = False):
     """Factors of ``A`` by ``solver`` (a resolved name, see :func:`resolve_linear_solver`).
     ``previous``: factors this call may overwrite (PARDISO then keeps their symbolic analysis
@@ -63,8 +67,13 @@ def factorize(A: sp.spmatrix, solver: str = "superlu", previous=None, reproducib
         else:
             fac = PardisoFactorization(A, reproducible)
         # checked on a new pattern and whenever PARDISO had to perturb pivots; a refactorization
-        # of a checked pattern without perturbations is the same elimination with new values
-        if (fac.refactorizations > 0 and fac.perturbed_pivots == 0) or _accurate(A, fac, Factorization.check_tol):
+        # of a checked pattern without perturbations is the same elimination with new values.
+        # Perturbed pivots leave residuals up to ~1e-4 that slow Newton to a crawl (step cuts on
+        # a coarse telescope): such factors must be nearly exact or SuperLU takes over.
+        if fac.perturbed_pivots == 0:
+            if fac.refactorizations > 0 or _accurate(A, fac, Factorization.check_tol):
+                return fac
+        elif _accurate(A, fac, PERTURBED_CHECK_TOL):
             return fac
     return Factorization(A)
 
