@@ -9,15 +9,12 @@ import pytest
 import scipy.sparse as sp
 
 import petalsim as ps
-from petalsim import threads
-from petalsim.fdst.run import run_scenario
 from petalsim.mesh import rectangle
 from petalsim.solvers import NewtonOptions, linalg, pardiso
+from test_reproducible import COARSE, history
 
 needs_pardiso = pytest.mark.skipif(not pardiso.available(), reason="petalsim[pardiso] not installed")
 
-COARSE = {"mesh": {"center_n": 4, "center_n_radial": 1, "petal_n_radial": 2, "petal_n_circ": 4},
-          "simulation": {"t_end": 0.03}, "output": {"every": 1, "vtu_every": 0, "plots": False}}
 
 
 def _hub_and_plate():
@@ -81,25 +78,10 @@ def test_telescope_by_pardiso_matches_superlu_and_one_thread():
     PARDISO on all cores, PARDISO on one thread and SuperLU agree to 1e-10 of their peaks (the
     default Newton tolerance)."""
     sc = ps.get_preset("elastic-hinge").updated(COARSE)
-
-    def history(solver, n_threads=None):
-        rows = []
-        threads.set_threads(n_threads)
-        try:
-            res = run_scenario(sc.updated({"simulation": {"linear_solver": solver}}),
-                               newton=NewtonOptions(linear_solver=solver, factorization_cost=30.0),
-                               on_output=lambda f: rows.append(np.concatenate(
-                                   [np.ravel(f.values[k]) for k in ("opening_angle", "q0_deformation",
-                                                                     "jq0_deformation")])))
-        finally:
-            threads.set_threads(None)
-        assert res.status == "completed"
-        return np.array(rows)
-
-    ref = history("superlu")
+    ref = history(sc, None, "superlu")
     peak = np.abs(ref).max(axis=0)
     assert peak[0] > 1e-3                                    # the petal moved
-    for other in (history("pardiso"), history("pardiso", 1)):
+    for other in (history(sc, None, "pardiso"), history(sc, 1, "pardiso")):
         assert np.all(np.abs(other - ref).max(axis=0) <= 1e-10 * np.maximum(peak, 1e-12))
 
 

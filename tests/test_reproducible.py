@@ -14,11 +14,13 @@ COARSE = {"mesh": {"center_n": 4, "center_n_radial": 1, "petal_n_radial": 2, "pe
           "simulation": {"t_end": 0.03}, "output": {"every": 1, "vtu_every": 0, "plots": False}}
 
 
-def _history(sc, n_threads):
+def history(sc, n_threads, solver="superlu"):
+    """Opening angle, Q0 and JQ0 at every output of ``sc`` on ``n_threads`` threads (``None``:
+    the default), the Newton decisions counting work."""
     rows = []
     threads.set_threads(n_threads)
     try:
-        res = run_scenario(sc, newton=NewtonOptions(factorization_cost=30.0, linear_solver="superlu"),
+        res = run_scenario(sc, newton=NewtonOptions(factorization_cost=30.0, linear_solver=solver),
                            on_output=lambda f: rows.append(np.concatenate(
                                [np.ravel(f.values[k]) for k in ("opening_angle", "q0_deformation",
                                                                  "jq0_deformation")])))
@@ -30,8 +32,8 @@ def _history(sc, n_threads):
 
 def test_counted_work_makes_runs_bit_identical():
     sc = ps.get_preset("elastic-hinge").updated(COARSE)
-    a = _history(sc, 1)
-    b = _history(ps.Scenario.from_toml(sc.to_toml()), 2)
+    a = history(sc, 1)
+    b = history(ps.Scenario.from_toml(sc.to_toml()), 2)
     assert a.shape == b.shape and np.abs(a[:, 0]).max() > 1e-3       # the petal moved
     assert np.array_equal(a, b)
 
