@@ -16,9 +16,10 @@ with ``--quick``, so a smoke test never overwrites the full figures).
   ``--exudyn``, Exudyn run here side by side (n = 4, 8, 16).
 - telescope: the F-DST presets through :func:`petalsim.fdst.run.run_scenario` (output every
   10 ms, no VTU files), 10 s simulated, default mesh: all eight petals deploying by servo at the
-  preset step (1 ms), at :data:`FAST_DT` (its check at half the step), with adaptive steps, and
-  with every sub-mirror by hybrid coordinates (fixed and adaptive steps); one petal by elastic
-  hinge at 1 ms, adaptive, and by hybrid coordinates with adaptive steps. Wall time, steps,
+  preset step (1 ms), at :data:`FAST_DT` (its check at half the step), with adaptive steps, with
+  every sub-mirror by hybrid coordinates at 1 ms, and as ``petalsim run --fast`` (hybrid
+  coordinates, adaptive steps at tolerance 1e-5); one petal by elastic hinge at 1 ms, adaptive,
+  and ``--fast``. Wall time, steps,
   Newton iterations and factorizations per step, real-time factor, and each case's peak Q0 and
   Q0 history against the fixed 1 ms ANCF run of its preset.
 - scaling: the plate at growing n up to ~1e5 coordinates, its load raised smoothly over
@@ -178,14 +179,13 @@ def _all_hcm():
     return {"center": {"method": "hcm"}, "petals": {n: {"method": "hcm"} for n in PETALS}}
 
 
+def _fast():
+    """What ``petalsim run --fast`` sets (:func:`petalsim.fdst.presets.fast`)."""
+    from petalsim.fdst.presets import fast_overrides
+    return fast_overrides()
+
+
 ADAPTIVE = {"simulation": {"step_control": "adaptive", "tolerance": 1e-6}}
-
-
-def _merge(a, b):
-    out = {k: dict(v) if isinstance(v, dict) else v for k, v in a.items()}
-    for k, v in b.items():
-        out[k] = {**out.get(k, {}), **v} if isinstance(v, dict) else v
-    return out
 
 
 def bench_telescope(quick):
@@ -199,10 +199,10 @@ def bench_telescope(quick):
         ("all-petals 2 ms", "all-petals", FAST_DT, None, "all-petals"),
         ("all-petals adaptive", "all-petals", None, ADAPTIVE, "all-petals"),
         ("all-petals hcm", "all-petals", None, _all_hcm(), "all-petals"),
-        ("all-petals hcm adaptive", "all-petals", None, _merge(_all_hcm(), ADAPTIVE), "all-petals"),
+        ("all-petals --fast", "all-petals", None, _fast(), "all-petals"),
         ("elastic-hinge", "elastic-hinge", None, None, None),
         ("elastic-hinge adaptive", "elastic-hinge", None, ADAPTIVE, "elastic-hinge"),
-        ("elastic-hinge hcm adaptive", "elastic-hinge", None, _merge(_all_hcm(), ADAPTIVE), "elastic-hinge"),
+        ("elastic-hinge --fast", "elastic-hinge", None, _fast(), "elastic-hinge"),
     ]
     runs = {}
     for label, preset, dt, overrides, ref in cases:

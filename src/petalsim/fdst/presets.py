@@ -90,14 +90,23 @@ def get_preset(name: str) -> Scenario:
     return PRESETS[name].scenario()
 
 
+#: the local error tolerance of :func:`fast` (relative, per step): on the all-petals and
+#: elastic-hinge presets the peak Q0 stays within 0.7% of the fixed 1 ms ANCF run
+FAST_TOLERANCE = 1e-5
+
+
+def fast_overrides() -> dict:
+    """The fields :func:`fast` sets."""
+    from .names import PETALS
+    return {"center": {"method": "hcm"}, "petals": {n: {"method": "hcm"} for n in PETALS},
+            "simulation": {"step_control": "adaptive", "tolerance": FAST_TOLERANCE}}
+
+
 def fast(scenario: Scenario) -> Scenario:
     """The scenario's fast variant, for sweeps: every sub-mirror by hybrid coordinates (its
     ``hcm.n_modes`` fixed-interface modes of the scenario's own mesh, plus the interfaces'
-    constraint modes) and error-controlled steps (``simulation.tolerance``). On the all-petals
-    preset this runs faster than real time with the peak Q0 within 1% of the fixed-step ANCF run
-    (``benchmarks/README.md``); its limit is the modal bodies' linearity (docs/model.md)."""
-    from .names import PETALS
-    return scenario.updated({"center": {"method": "hcm"},
-                             "petals": {n: {"method": "hcm"} for n in PETALS},
-                             "simulation": {"step_control": "adaptive"}})
-
+    constraint modes) and error-controlled steps at tolerance :data:`FAST_TOLERANCE`. On the
+    all-petals and elastic-hinge presets it runs about as fast as real time or faster, with the
+    peak Q0 within 1% of the fixed-step ANCF run (``benchmarks/README.md``); its limit is the
+    modal bodies' linearity (docs/model.md)."""
+    return scenario.updated(fast_overrides())

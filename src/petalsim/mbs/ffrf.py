@@ -214,14 +214,23 @@ class ModalBody:
         cached = getattr(self, "_M_cache", None)
         if cached is not None and np.array_equal(cached[0], x):
             return cached[1]
-        M = self._mass_matrix(x)
-        self._M_cache = (np.array(x, dtype=float), M)
+        M, inv = self._mass_matrix(x)
+        self._M_cache = (np.array(x, dtype=float), M, inv)
         return M
+
+    def _frame_invariants(self, x):
+        """``(S, J, M_we)`` at ``x``: those of the cached mass matrix when ``x`` is its state."""
+        cached = getattr(self, "_M_cache", None)
+        if cached is not None and np.array_equal(cached[0], x):
+            return cached[2]
+        S, J, _, M_we = (a[0] for a in self._invariants(np.asarray(x)[7:][None]))
+        return S, J, M_we
 
     def _mass_matrix(self, x):
         p, eta = x[3:7], x[7:]
         A, G = rotation_matrix(p), G_matrix(p)
         S, J, _, M_we = (a[0] for a in self._invariants(eta[None]))
+        inv = (S, J, M_we)
         M_we = M_we.T                                   # (3, k)
         T = 2.0 * G                                     # w = T p'
         n = 7 + self.n
@@ -235,7 +244,7 @@ class ModalBody:
         M[3:7, :3] = M[:3, 3:7].T
         M[7:, :3] = M[:3, 7:].T
         M[7:, 3:7] = M[3:7, 7:].T
-        return M
+        return M, inv
 
     def residual(self, x, v, a) -> np.ndarray:
         """The residual at one state (:meth:`batch_residual`'s terms, compiled:
@@ -328,7 +337,7 @@ class ModalBody:
         P = M[:3] @ v
         p, eta = x[3:7], x[7:]
         A = rotation_matrix(p)
-        S, J, _, M_we = (a[0] for a in self._invariants(eta[None]))
+        S, J, M_we = self._frame_invariants(x)
         w = 2.0 * G_matrix(p) @ v[3:7]
         Rd = v[:3]
         L_rel = A @ (_cross(S, A.T @ Rd) + J @ w + v[7:] @ M_we)

@@ -75,9 +75,15 @@ TG = _build_lin(-1.0)  #: ``G(p) = einsum('j,jab->ab', p, TG)``
 TE = _build_lin(+1.0)  #: ``E(p) = einsum('j,jab->ab', p, TE)``
 
 
+_TA16 = np.ascontiguousarray(TA.reshape(16, 9))
+
+
 def rotation_matrix(p: np.ndarray) -> np.ndarray:
-    """``A(p)`` for ``p (..., 4)`` -> ``(..., 3, 3)`` (homogeneous quadratic form)."""
-    return np.einsum("...j,...k,jkab->...ab", p, p, TA)
+    """``A(p)`` for ``p (..., 4)`` -> ``(..., 3, 3)`` (homogeneous quadratic form; one matrix
+    product over ``p_j p_k``: the einsum of the definition costs more than the arithmetic)."""
+    p = np.asarray(p, dtype=float)
+    pp = (p[..., :, None] * p[..., None, :]).reshape(p.shape[:-1] + (16,))
+    return (pp @ _TA16).reshape(p.shape[:-1] + (3, 3))
 
 
 def G_matrix(p: np.ndarray) -> np.ndarray:
