@@ -173,10 +173,10 @@ def _compare(a, b):
             "compared_outputs": int(common.size)}
 
 
-#: every sub-mirror by hybrid coordinates (modes of the default mesh)
+#: every sub-mirror by hybrid coordinates (modes of the default mesh): --fast's methods
 def _all_hcm():
-    from petalsim.fdst.names import PETALS
-    return {"center": {"method": "hcm"}, "petals": {n: {"method": "hcm"} for n in PETALS}}
+    from petalsim.fdst.presets import fast_overrides
+    return {k: v for k, v in fast_overrides().items() if k in ("center", "petals")}
 
 
 def _fast():

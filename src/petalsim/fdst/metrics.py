@@ -65,13 +65,26 @@ VARIABLES: dict[str, tuple[tuple[str, ...], str, str]] = {
 def rigid_fit(X: np.ndarray, x: np.ndarray, w: np.ndarray | None = None):
     """Best rigid motion ``x ~ R X + t`` in the least-squares sense (Kabsch). Returns ``R, t``."""
     w = np.ones(len(X)) if w is None else np.asarray(w, float)
-    w = w / w.sum()
-    cX, cx = w @ X, w @ x
-    H = (X - cX).T @ ((x - cx) * w[:, None])
-    U, _, Vt = np.linalg.svd(H)
-    d = np.sign(np.linalg.det(Vt.T @ U.T))
-    R = Vt.T @ np.diag([1.0, 1.0, d]) @ U.T
-    return R, cx - R @ cX
+    R, t = _rigid_fits([(X, x, w)])
+    return R[0], t[0]
+
+
+def _rigid_fits(items):
+    """:func:`rigid_fit` of several point sets ``[(X, x, w), ...]``: ``R (k, 3, 3)``, ``t (k, 3)``,
+    the SVDs in one batched call."""
+    H, cX, cx = [], [], []
+    for X, x, w in items:
+        wn = w / w.sum()
+        cX.append(wn @ X)
+        cx.append(wn @ x)
+        H.append((X - cX[-1]).T @ ((x - cx[-1]) * wn[:, None]))
+    U, _, Vt = np.linalg.svd(np.array(H))
+    V, Ut = np.swapaxes(Vt, 1, 2), np.swapaxes(U, 1, 2)
+    D = np.zeros((len(items), 3, 3))
+    D[:, 0, 0] = D[:, 1, 1] = 1.0
+    D[:, 2, 2] = np.sign(np.linalg.det(V @ Ut))
+    R = V @ D @ Ut
+    return R, np.array(cx) - np.einsum("kij,kj->ki", R, np.array(cX))
 
 
 #: a petal counts as deployed within this angle of its deployed stop [rad] (0.01 deg)
@@ -83,33 +96,17 @@ def surface_rms(X: np.ndarray, N: np.ndarray, x: np.ndarray, w: np.ndarray | Non
     with unit normals ``N``, after removing the best-fit rigid motion, weighted by the areas ``w
     (n,)`` of the points (quadrature weights; equal weights if None) [m]."""
     w = np.ones(len(X)) if w is None else np.asarray(w, float)
-    R, t = rigid_fit(X, x, w)
-    dev = np.einsum("ij,ij->i", (x - t) @ R - X, N)
-    return float(np.sqrt(np.sum(w * dev ** 2) / np.sum(w)))
+    return float(surface_rms_many([(X, N, x, w)])[0])
 
 
 def surface_rms_many(items) -> np.ndarray:
     """:func:`surface_rms` of several surfaces ``items = [(X, N, x, w), ...]`` (``(n_i, 3)``
     points, normals, current points and ``(n_i,)`` weights each), the rigid fits' SVDs in one
     batched call (the output path evaluates the nine sub-mirrors at every frame)."""
-    H, cXs, cxs = [], [], []
-    for X, _, x, w in items:
-        wn = w / w.sum()
-        cX, cx = wn @ X, wn @ x
-        H.append((X - cX).T @ ((x - cx) * wn[:, None]))
-        cXs.append(cX)
-        cxs.append(cx)
-    U, _, Vt = np.linalg.svd(np.array(H))
-    V, Ut = np.swapaxes(Vt, 1, 2), np.swapaxes(U, 1, 2)
-    d = np.sign(np.linalg.det(V @ Ut))
-    D = np.zeros((len(items), 3, 3))
-    D[:, 0, 0] = D[:, 1, 1] = 1.0
-    D[:, 2, 2] = d
-    R = V @ D @ Ut
+    R, t = _rigid_fits([(X, x, w) for X, _, x, w in items])
     out = np.empty(len(items))
     for k, (X, N, x, w) in enumerate(items):
-        t = cxs[k] - R[k] @ cXs[k]
-        dev = np.einsum("ij,ij->i", (x - t) @ R[k] - X, N)
+        dev = np.einsum("ij,ij->i", (x - t[k]) @ R[k] - X, N)
         out[k] = np.sqrt(np.sum(w * dev ** 2) / np.sum(w))
     return out
 

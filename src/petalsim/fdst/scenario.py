@@ -21,6 +21,7 @@ from dataclasses import dataclass
 
 from .. import materials
 from ..errors import InputError
+from ..solvers.linalg import LINEAR_SOLVERS
 from ..schema import (NON_NEGATIVE, POSITIVE, Choice, Document, Range, format_schema as _format,
                       load, param, same_rows, schema_fields, show as _show, si as _q)
 from .names import PETALS
@@ -288,7 +289,7 @@ class Simulation:
                               doc="fixed: every step dt (halved where Newton fails); adaptive: steps from a local error estimate, dt the first, at most the output interval (output.every x dt)")
     tolerance: float = param(1e-6, unit="1", check=POSITIVE,
                              doc="adaptive steps: local error per step, relative to the mirror's size for positions and to 1 for slopes (RMS over the coordinates)")
-    linear_solver: str = param("auto", check=Choice(("auto", "superlu", "pardiso")),
+    linear_solver: str = param("auto", check=Choice(LINEAR_SOLVERS),
                                doc="sparse LU of the Newton matrix: auto = pardiso when petalsim[pardiso] is installed, else superlu (they agree to the Newton tolerance)")
 
     def _check(self, path):

@@ -346,11 +346,6 @@ class Assembly:
         vals.append(diag)
         return self.pattern.assemble(vals)
 
-    def _batched_angle_rates(self, q, v, a) -> dict:
-        if self._rev is None:
-            return {}
-        return _batch_angle_rates(self._rev, q, v, a)
-
     def _shell_tangents(self, q):
         """Every shell's elastic tangent, the shells spread over the threads by their size
         (the shells are disjoint, and the kernel releases the GIL)."""
@@ -486,7 +481,7 @@ class Assembly:
         nj = len(self.joints)
         ang, rate, acc, tau = np.zeros(nj), np.zeros(nj), np.zeros(nj), np.zeros(nj)
         force = np.zeros((nj, 3))
-        batched = self._batched_angle_rates(q, v, a)
+        batched = _batch_angle_rates(self._rev, q, v, a) if self._rev is not None else {}
         for i, j in enumerate(self.joints):
             g = j.gdofs
             if id(j) in batched:
@@ -554,9 +549,8 @@ class Assembly:
 def _batch_angle_rates(batch, q, v, a):
     """:func:`_framed_angle_rates` of every joint of a :class:`RevoluteBatch` in three compiled
     calls: ``{id(joint): (angle, rate, acceleration)}``."""
-    idx = np.concatenate([batch.ia, batch.ib], axis=1)                  # (J, 14)
     th, grad = batch.angles(q)
-    vl, al = v[idx], a[idx]
+    vl, al = v[batch.idx], a[batch.idx]
     speed = float(np.max(np.abs(vl))) if vl.size else 0.0
     curv = np.zeros(len(th))
     if speed > 0.0:

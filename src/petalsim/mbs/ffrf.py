@@ -148,11 +148,11 @@ class ModalBody:
         self._X_l = np.ascontiguousarray(np.swapaxes(self.X, 0, 1).reshape(k, 9 * k)) if k else np.zeros((0, 0))
         self._B_sym = (self.B + np.swapaxes(self.B, 1, 2)).reshape(k, 9)
         self._B_t = np.swapaxes(self.B, 1, 2)
-        # contiguous copies for the compiled residual
-        self._S_phi_c = np.ascontiguousarray(self.S_phi, dtype=float)
-        self._B_t_c = np.ascontiguousarray(self._B_t, dtype=float).reshape(k, 3, 3)
-        self._M_ee_c = np.ascontiguousarray(self.M_ee, dtype=float).reshape(k, k)
-        self._K_cross_c = np.ascontiguousarray(self.K_cross, dtype=float).reshape(k, k, 3)
+        # the body's arrays as the compiled residual and tangents take them (contiguous)
+        c = lambda a, shape: np.ascontiguousarray(a, dtype=float).reshape(shape)
+        self._kernel_args = (self.mass, self.s0, c(self.S_phi, (3, k)), c(self._B_t, (k, 3, 3)),
+                             self._X_l, self.U0, self._B_sym, c(self.M_ee, (k, k)),
+                             c(self.K_cross, (k, k, 3)), self.omega2, self.damping)
 
     # ------------------------------------------------------------------ kinematics
     def marker_maps(self, nodes):
@@ -211,20 +211,16 @@ class ModalBody:
         """``M (7 + n_m, 7 + n_m)`` over (R, p, eta) of the shell's material (the frame body's own
         mass is the frame's). The last one is kept: the outputs ask for it several times at one
         state (energy, momenta); callers must not modify it."""
+        return self._mass_and_invariants(x)[0]
+
+    def _mass_and_invariants(self, x):
+        """``(M, (S, J, M_we))`` at ``x``, the last state's kept."""
         cached = getattr(self, "_M_cache", None)
         if cached is not None and np.array_equal(cached[0], x):
             return cached[1]
-        M, inv = self._mass_matrix(x)
-        self._M_cache = (np.array(x, dtype=float), M, inv)
-        return M
-
-    def _frame_invariants(self, x):
-        """``(S, J, M_we)`` at ``x``: those of the cached mass matrix when ``x`` is its state."""
-        cached = getattr(self, "_M_cache", None)
-        if cached is not None and np.array_equal(cached[0], x):
-            return cached[2]
-        S, J, _, M_we = (a[0] for a in self._invariants(np.asarray(x)[7:][None]))
-        return S, J, M_we
+        out = self._mass_matrix(x)
+        self._M_cache = (np.array(x, dtype=float), out)
+        return out
 
     def _mass_matrix(self, x):
         p, eta = x[3:7], x[7:]
@@ -252,9 +248,7 @@ class ModalBody:
         from ._ffrf_numba import modal_residual
         out = np.empty(7 + self.n)
         modal_residual(np.ascontiguousarray(x, dtype=float), np.ascontiguousarray(v, dtype=float),
-                       np.ascontiguousarray(a, dtype=float), self.mass, self.s0, self._S_phi_c,
-                       self._B_t_c, self._X_l, self.U0, self._B_sym, self._M_ee_c, self._K_cross_c,
-                       self.omega2, self.damping, out)
+                       np.ascontiguousarray(a, dtype=float), *self._kernel_args, out)
         return out
 
     def batch_residual(self, X, V, Acc) -> np.ndarray:
@@ -294,9 +288,7 @@ class ModalBody:
             from ._ffrf_numba import modal_tangents
             K, C = np.empty((n, n)), np.empty((n, n))
             modal_tangents(np.ascontiguousarray(x, dtype=float), np.ascontiguousarray(v, dtype=float),
-                           np.ascontiguousarray(a, dtype=float), h, hv, self.mass, self.s0, self._S_phi_c,
-                           self._B_t_c, self._X_l, self.U0, self._B_sym, self._M_ee_c, self._K_cross_c,
-                           self.omega2, self.damping, K, C)
+                           np.ascontiguousarray(a, dtype=float), h, hv, *self._kernel_args, K, C)
             return K, C
         return self._batched_tangents(x, v, a, g, h, hv)
 
@@ -333,11 +325,10 @@ class ModalBody:
 
     def momenta(self, x, v):
         """Linear and angular momentum (about the origin) of the shell's material."""
-        M = self.mass_matrix(x)
+        M, (S, J, M_we) = self._mass_and_invariants(x)
         P = M[:3] @ v
-        p, eta = x[3:7], x[7:]
+        p = x[3:7]
         A = rotation_matrix(p)
-        S, J, M_we = self._frame_invariants(x)
         w = 2.0 * G_matrix(p) @ v[3:7]
         Rd = v[:3]
         L_rel = A @ (_cross(S, A.T @ Rd) + J @ w + v[7:] @ M_we)

@@ -333,6 +333,7 @@ class RevoluteBatch:
         self.joints = list(joints)
         self.ia = np.array([j.sa.body.dofs() for j in self.joints], dtype=np.int64)   # (J, 7)
         self.ib = np.array([j.sb.body.dofs() for j in self.joints], dtype=np.int64)
+        self.idx = np.concatenate([self.ia, self.ib], axis=1)      # (J, 14): the gradients' columns
         self.va = np.array([j._va for j in self.joints])          # (J, 3, 3): sph_a, e_a, w_a
         self.vb = np.array([j._vb for j in self.joints])          # (J, 4, 3): sph_b, t1, t2, w_b
         self.theta0 = np.array([j.theta0 for j in self.joints])

@@ -71,18 +71,18 @@ def factorize(A: sp.spmatrix, solver: str = "superlu", previous=None, reproducib
         # Perturbed pivots leave residuals up to ~1e-4 that slow Newton to a crawl (step cuts on
         # a coarse telescope): such factors must be nearly exact or SuperLU takes over.
         if fac.perturbed_pivots == 0:
-            if fac.refactorizations > 0 or _accurate(A, fac, Factorization.check_tol):
+            if fac.refactorizations > 0 or _accurate(A, fac.solve, Factorization.check_tol):
                 return fac
-        elif _accurate(A, fac, PERTURBED_CHECK_TOL):
+        elif _accurate(A, fac.solve, PERTURBED_CHECK_TOL):
             return fac
     return Factorization(A)
 
 
-def _accurate(A, fac, tol) -> bool:
-    """Max-norm residual of ``fac.solve`` on a random right-hand side, relative to ``|A| |x| +
-    |b|``, at most ``tol``."""
+def _accurate(A, solve, tol) -> bool:
+    """Max-norm residual of ``solve`` (``b -> x`` with ``A x = b``) on a random right-hand side,
+    relative to ``|A| |x| + |b|``, at most ``tol``."""
     b = np.random.default_rng(12345).standard_normal(A.shape[0])
-    x = fac.solve(b)
+    x = solve(b)
     if not np.all(np.isfinite(x)):
         return False
     scale = abs(A) @ np.abs(x) + np.abs(b)
@@ -138,7 +138,7 @@ class Factorization:
                 last = exc
                 continue
             self._lu, self.settings = lu, kw
-            if i == len(ATTEMPTS) - 1 or _accurate(A, _Scaled(self), self.check_tol):
+            if i == len(ATTEMPTS) - 1 or _accurate(A, self._solve_scaled, self.check_tol):
                 return
         raise SingularMatrixError(str(last)) from None
 
@@ -154,9 +154,3 @@ class Factorization:
         """Nonzeros of the factors ``L + U``."""
         return int(self._lu.L.nnz + self._lu.U.nnz)
 
-
-class _Scaled:
-    """The factors of the equilibrated matrix, for the residual check."""
-
-    def __init__(self, fac):
-        self.solve = fac._solve_scaled

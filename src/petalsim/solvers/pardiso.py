@@ -23,7 +23,7 @@ import scipy.sparse as sp
 
 from .. import threads
 
-_lib = None          # (pardiso function, MKL_Set_Num_Threads) once loaded
+_lib = None          # (pardiso function, MKL_Set_Num_Threads, handle type) once loaded
 _MTYPE_REAL_NONSYMMETRIC = 11
 
 
@@ -121,6 +121,8 @@ class PardisoFactorization:
             self._indptr = A.indptr.astype(np.int32)
             self._indices = A.indices.astype(np.int32)
         self._data = np.ascontiguousarray(A.data, dtype=float)
+        self._threads = threads.get_threads()
+        self._args = self._constant_args()
         try:
             self._call(22 if same else 12, None)
         except PardisoError as exc:
@@ -129,9 +131,22 @@ class PardisoFactorization:
         self.perturbed_pivots = int(self._iparm[13])
         return self
 
+    def _constant_args(self):
+        """The pointers of a factorization's calls that do not change between solves (the
+        handle, the matrix arrays, the settings), made once: a solve of a small matrix costs
+        tens of microseconds, as much as building them."""
+        P = ctypes.POINTER
+        return dict(pt=self._pt.ctypes.data_as(P(self._pt_ctype)),
+                    mtype=ctypes.byref(ctypes.c_int32(_MTYPE_REAL_NONSYMMETRIC)),
+                    n=ctypes.byref(ctypes.c_int32(self.n)),
+                    data=self._data.ctypes.data_as(P(ctypes.c_double)),
+                    indptr=self._indptr.ctypes.data_as(P(ctypes.c_int32)),
+                    indices=self._indices.ctypes.data_as(P(ctypes.c_int32)),
+                    iparm=self._iparm.ctypes.data_as(P(ctypes.c_int32)),
+                    one=ctypes.byref(ctypes.c_int32(1)), zero=ctypes.byref(ctypes.c_int32(0)))
+
     def _call(self, phase: int, b):
         P = ctypes.POINTER
-        one = ctypes.c_int32(1)
         if b is None:
             b = x = np.zeros(1)
             nrhs = 1
@@ -140,14 +155,11 @@ class PardisoFactorization:
             x = np.empty_like(b)
             nrhs = 1 if b.ndim == 1 else b.shape[1]
         err = ctypes.c_int32(0)
-        self._set_threads(threads.get_threads())
-        data = self._data if phase != -1 else np.zeros(1)
-        self._fn(self._pt.ctypes.data_as(P(self._pt_ctype)), ctypes.byref(one), ctypes.byref(one),
-                 ctypes.byref(ctypes.c_int32(_MTYPE_REAL_NONSYMMETRIC)), ctypes.byref(ctypes.c_int32(phase)),
-                 ctypes.byref(ctypes.c_int32(self.n)), data.ctypes.data_as(P(ctypes.c_double)),
-                 self._indptr.ctypes.data_as(P(ctypes.c_int32)), self._indices.ctypes.data_as(P(ctypes.c_int32)),
-                 None, ctypes.byref(ctypes.c_int32(nrhs)), self._iparm.ctypes.data_as(P(ctypes.c_int32)),
-                 ctypes.byref(ctypes.c_int32(0)), b.ctypes.data_as(P(ctypes.c_double)),
+        self._set_threads(self._threads)
+        a = self._args
+        self._fn(a["pt"], a["one"], a["one"], a["mtype"], ctypes.byref(ctypes.c_int32(phase)), a["n"],
+                 a["data"], a["indptr"], a["indices"], None, ctypes.byref(ctypes.c_int32(nrhs)),
+                 a["iparm"], a["zero"], b.ctypes.data_as(P(ctypes.c_double)),
                  x.ctypes.data_as(P(ctypes.c_double)), ctypes.byref(err))
         if err.value != 0:
             raise PardisoError(f"PARDISO phase {phase} failed with error {err.value}")
