@@ -11,6 +11,7 @@ The count is, in order: :func:`set_threads` (the CLI's ``--threads``), the envir
 from __future__ import annotations
 
 import os
+import threading
 from concurrent.futures import ThreadPoolExecutor
 
 from .errors import InputError
@@ -20,6 +21,10 @@ __all__ = ["get_threads", "set_threads", "map_chunks", "run_balanced"]
 _requested: int | None = None
 _pool: ThreadPoolExecutor | None = None
 _pool_size = 0
+# set while a thread runs work of a parallel region: a nested region (a shell's own chunks inside
+# the shells' concurrent tangents) then runs on that thread alone, so no pool worker ever waits on
+# a task queued behind it
+_local = threading.local()
 
 
 def available_cores() -> int:
@@ -62,13 +67,25 @@ def _get_pool(k: int) -> ThreadPoolExecutor:
     return _pool
 
 
+def _in_region(fn, *args):
+    _local.busy = True
+    try:
+        return fn(*args)
+    finally:
+        _local.busy = False
+
+
+def _parallel_width(k: int) -> int:
+    return 1 if getattr(_local, "busy", False) else k
+
+
 def run_balanced(fn, costs) -> None:
     """Call ``fn(i)`` for every item ``i`` of ``costs`` (a work estimate per item), the items
     split into :func:`get_threads` groups of about equal total cost (largest first, each to the
     lightest group) that run concurrently; ``fn`` must release the GIL to gain anything and must
     write disjoint outputs."""
     costs = list(costs)
-    k = max(1, min(get_threads(), len(costs)))
+    k = _parallel_width(max(1, min(get_threads(), len(costs))))
     if k == 1:
         for i in range(len(costs)):
             fn(i)
@@ -83,8 +100,8 @@ def run_balanced(fn, costs) -> None:
         for i in items:
             fn(i)
     pool = _get_pool(k)
-    futures = [pool.submit(work, g) for g in groups[1:]]
-    work(groups[0])
+    futures = [pool.submit(_in_region, work, g) for g in groups[1:]]
+    _in_region(work, groups[0])
     for f in futures:
         f.result()
 
@@ -93,13 +110,13 @@ def map_chunks(fn, n_items: int, min_chunk: int = 64) -> None:
     """Call ``fn(start, stop)`` on contiguous chunks of ``range(n_items)``, concurrently on up to
     :func:`get_threads` threads (chunks of at least ``min_chunk`` items; ``fn`` must release the
     GIL to gain anything and must write disjoint outputs)."""
-    k = max(1, min(get_threads(), n_items // max(1, min_chunk)))
+    k = _parallel_width(max(1, min(get_threads(), n_items // max(1, min_chunk))))
     if k == 1:
         fn(0, n_items)
         return
     pool = _get_pool(k)
     bounds = [round(i * n_items / k) for i in range(k + 1)]
-    futures = [pool.submit(fn, bounds[i], bounds[i + 1]) for i in range(1, k)]
-    fn(bounds[0], bounds[1])                 # the calling thread takes the first chunk
+    futures = [pool.submit(_in_region, fn, bounds[i], bounds[i + 1]) for i in range(1, k)]
+    _in_region(fn, bounds[0], bounds[1])     # the calling thread takes the first chunk
     for f in futures:
         f.result()

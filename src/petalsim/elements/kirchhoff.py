@@ -54,6 +54,7 @@ import scipy.sparse as sp
 
 from ..errors import InputError
 from ..mesh import ShellMesh
+from ..threads import map_chunks, run_balanced
 from . import acm
 from .membrane import DEFAULT_STABILIZATION, assumed_strain_operator
 from .quadrature import gauss_1d, square_rule
@@ -86,6 +87,22 @@ def _tensor_to_voigt(c: np.ndarray) -> np.ndarray:
 
 def _dot(a, b):
     return np.sum(a * b, axis=-1)
+
+
+#: smallest chunk of elements per thread for the forces: a chunk costs ~4 us per element, and
+#: handing it to a sleeping thread 0.1-0.4 ms on a virtual machine (measured on the 2-core CI VM)
+FORCE_CHUNK = 128
+#: elements per part of a tangent (each part adds into its own copy of the matrix entries), at most
+#: TANGENT_MAX_PARTS parts
+TANGENT_PART = 128
+TANGENT_MAX_PARTS = 4
+_NO_DATA = np.zeros(0)
+
+
+def tangent_parts(n_el: int) -> np.ndarray:
+    """Element bounds of the parts of a tangent evaluation: a function of the element count only."""
+    k = max(1, min(TANGENT_MAX_PARTS, n_el // TANGENT_PART))
+    return np.array([round(i * n_el / k) for i in range(k + 1)], dtype=np.int64)
 
 
 @lru_cache(maxsize=1)
@@ -326,16 +343,34 @@ class KirchhoffShell:
             fe, Ke = self._element_reference(q, tangent, v if damped else None, beta, elastic)
             f = np.bincount(self.edofs.ravel(), weights=fe.ravel(), minlength=self.n_dof)
             return f, (self._assemble(Ke.reshape(len(Ke), -1)) if tangent else None)
-        fe = np.zeros((self.mesh.n_elements, 36))
+        n_el = self.mesh.n_elements
+        fe = np.zeros((n_el, 36))
         qc = np.ascontiguousarray(q.reshape(-1, 3))
         vc = np.ascontiguousarray(np.asarray(v, dtype=float).reshape(-1, 3)) if damped else qc
-        betas = np.full(self.mesh.n_elements, float(beta) if damped else 0.0)
-        data = np.zeros(self._pattern.nnz if tangent else 0)
-        scatter = self._pattern.scatter if tangent else np.zeros((1, 1), dtype=self._pattern.indices.dtype)
-        _numba_kernel()(qc, vc, betas, 1.0 if elastic else 0.0, self.ecoef, self.S, self.wdA,
-                        self.Tm, self.A, self.B, self.P, self._abd, tangent, fe, data, scatter)
-        f = np.bincount(self.edofs.ravel(), weights=fe.ravel(), minlength=self.n_dof)
-        return f, (self._csr(data) if tangent else None)
+        betas = np.full(n_el, float(beta) if damped else 0.0)
+        kernel, w_el = _numba_kernel(), 1.0 if elastic else 0.0
+
+        def run(a, b, data, scatter):          # elements a..b-1 (the kernel releases the GIL)
+            kernel(qc, vc, betas[a:b], w_el, self.ecoef[a:b], self.S[a:b], self.wdA[a:b],
+                   self.Tm[a:b], self.A[a:b], self.B[a:b], self.P[a:b], self._abd[a:b], tangent,
+                   fe[a:b], data, scatter)
+        if not tangent:
+            # element forces are independent rows: chunks on the threads, bits as in one call
+            no_scatter = np.zeros((1, 1), dtype=self._pattern.indices.dtype)
+            map_chunks(lambda a, b: run(a, b, _NO_DATA, no_scatter), n_el, min_chunk=FORCE_CHUNK)
+            return np.bincount(self.edofs.ravel(), weights=fe.ravel(), minlength=self.n_dof), None
+        # the tangent's element matrices add into shared entries: each part of the elements into
+        # its own copy, summed in part order. The parts depend on the mesh alone, not on the thread
+        # count, so the tangent has the same bits on any number of threads.
+        bounds = tangent_parts(n_el)
+        datas = np.zeros((len(bounds) - 1, self._pattern.nnz))
+        scatter = self._pattern.scatter
+        run_balanced(lambda i: run(bounds[i], bounds[i + 1], datas[i], scatter[bounds[i]:bounds[i + 1]]),
+                     np.diff(bounds))
+        data = datas[0]
+        for extra in datas[1:]:
+            data += extra
+        return np.bincount(self.edofs.ravel(), weights=fe.ravel(), minlength=self.n_dof), self._csr(data)
 
     def _element_reference(self, q, tangent, v, beta, elastic):
         """Element forces ``(n_el, 36)`` (edofs order) and tangents ``(n_el, 36, 36)`` (NumPy)."""

@@ -25,6 +25,16 @@ from .. import threads
 
 _lib = None          # (pardiso function, MKL_Set_Num_Threads, handle type) once loaded
 _MTYPE_REAL_NONSYMMETRIC = 11
+#: below this many rows PARDISO runs on one thread: a solve then takes ~0.1 ms, and a second
+#: thread's start-up costs more than it saves (plate benchmark: 810 rows 12% faster per step on one
+#: thread, 2754 rows 5% slower)
+SERIAL_ROWS = 1500
+
+
+def thread_count(n_rows: int) -> int:
+    """PARDISO's threads for a matrix of ``n_rows`` rows (:func:`petalsim.threads.get_threads`
+    from :data:`SERIAL_ROWS` rows on)."""
+    return 1 if n_rows < SERIAL_ROWS else threads.get_threads()
 
 
 def available() -> bool:
@@ -45,7 +55,7 @@ def _library():
     return _lib
 
 
-def _iparm(reproducible: bool) -> np.ndarray:
+def _iparm(reproducible: bool, n_threads: int) -> np.ndarray:
     """PARDISO's integer settings (0-based here, 1-based in Intel's manual)."""
     ip = np.zeros(64, dtype=np.int32)
     ip[0] = 1      # settings given here, not the defaults
@@ -57,7 +67,7 @@ def _iparm(reproducible: bool) -> np.ndarray:
     ip[17] = -1    # report the factors' nonzeros
     # conditional numerical reproducibility at this thread count: bit-identical repeated runs,
     # at twice the cost of a solve (without it the parallel solve's sums are ordered by timing)
-    ip[33] = threads.get_threads() if reproducible else 0
+    ip[33] = n_threads if reproducible else 0
     ip[34] = 1     # zero-based indices
     return ip
 
@@ -84,7 +94,7 @@ class PardisoFactorization:
         self._fn, self._set_threads = fn, set_threads
         self._pt_ctype, self._pt = pt_type[0], np.zeros(64, dtype=pt_type[1])
         self.reproducible = bool(reproducible)
-        self._iparm = _iparm(reproducible)
+        self._iparm = _iparm(reproducible, thread_count(A.shape[0]))
         self._analysed = False
         self._transposed = False
         self.refactorizations = 0      # numeric refactorizations since the last analysis
@@ -121,7 +131,9 @@ class PardisoFactorization:
             self._indptr = A.indptr.astype(np.int32)
             self._indices = A.indices.astype(np.int32)
         self._data = np.ascontiguousarray(A.data, dtype=float)
-        self._threads = threads.get_threads()
+        self._threads = thread_count(self.n)
+        if self.reproducible:
+            self._iparm[33] = self._threads
         self._args = self._constant_args()
         try:
             self._call(22 if same else 12, None)
