@@ -70,6 +70,37 @@ def test_inertial_forces_are_the_ancf_shells_projected():
     assert np.abs(T @ (body.mass_matrix(x) - J.T @ M @ J) @ T).max() < 1e-9 * np.abs(body.mass_matrix(x)).max()
 
 
+def test_energy_and_momenta_are_the_ancf_shells():
+    """Kinetic energy, linear and angular momentum of a modal body at a random state (from one
+    compiled ``M v``) equal those of the ANCF shell it represents, ``1/2 sum M_ab c'_a . c'_b``,
+    ``sum M_ab t_a c'_b`` and ``sum M_ab c_a x c'_b`` (scalar mass matrix, ``t`` = 1 on the
+    position coefficients), to 1e-9 (the difference Jacobian)."""
+    el, nodes, P, A = petal(3, 4)
+    s = ps.System(gravity=None)
+    frame = s.add_rigid_body(2e-4, np.eye(3) * 1e-6, P.mean(axis=0), orientation=A)
+    s.add_modal_shell(frame, el, nodes, 5)
+    body = next(b for b in s._bodies if b.kind == "modal")
+    rng = np.random.default_rng(4)
+    x = np.concatenate([0.1 * rng.normal(size=3), rng.normal(size=4), 1e-3 * rng.normal(size=5)])
+    x[3:7] /= np.linalg.norm(x[3:7])
+    v = rng.normal(size=12)
+    v[3:7] -= (v[3:7] @ x[3:7]) * x[3:7]
+    E = lambda y: body.ancf_coordinates(y[:7], y[7:])
+    h = 1e-6
+    C = E(x).reshape(-1, 3)
+    Cd = ((E(x + h * v) - E(x - h * v)) / (2 * h)).reshape(-1, 3)
+    Ms = el.scalar_mass_matrix
+    t = np.where(np.arange(len(C)) % 3 == 0, 1.0, 0.0)
+    T_ref = 0.5 * float(np.sum(Cd * (Ms @ Cd)))
+    P_ref = t @ (Ms @ Cd)
+    L_ref = np.cross(C, Ms @ Cd).sum(axis=0)
+    Pb, Lb = body.momenta(x, v)
+    assert abs(body.kinetic_energy(x, v) - T_ref) <= 1e-9 * T_ref
+    assert np.abs(Pb - P_ref).max() <= 1e-9 * np.abs(P_ref).max()
+    assert np.abs(Lb - L_ref).max() <= 1e-9 * np.abs(L_ref).max()
+    assert np.abs(body.mass_times(x, v) - body.mass_matrix(x) @ v).max() <= 1e-12 * np.abs(Pb).max()
+
+
 def test_compiled_residual_equals_the_array_form():
     """The compiled one-state residual (the Newton path) against the batched array expressions
     (checked above against the ANCF shell): equal to 1e-12 at random states, Euler parameters off

@@ -174,7 +174,9 @@ class ModalBody:
 
     def coefficients(self, eta) -> np.ndarray:
         """``C(eta) (n_c, 3)`` in the frame."""
-        return self.C0 + np.einsum("k,kci->ci", eta, self.Phi)
+        if not self.n:
+            return self.C0.copy()
+        return self.C0 + (np.asarray(eta, float) @ self.Phi.reshape(self.n, -1)).reshape(self.C0.shape)
 
     def ancf_coordinates(self, x_frame, eta) -> np.ndarray:
         """The shell's equivalent ANCF coordinates ``(n_dof,)`` (global) at frame pose ``(R, p)``
@@ -316,8 +318,19 @@ class ModalBody:
         return K, C
 
     # ------------------------------------------------------------------ diagnostics
+    def mass_times(self, x, v) -> np.ndarray:
+        """``M(x) v`` without forming ``M``: the residual at ``(x, 0, v)`` (no velocity terms,
+        acceleration ``v``) less its stiffness term ``omega^2 eta`` (one compiled call)."""
+        from ._ffrf_numba import modal_residual
+        x = np.ascontiguousarray(x, dtype=float)
+        out = np.empty(7 + self.n)
+        modal_residual(x, np.zeros(7 + self.n), np.ascontiguousarray(v, dtype=float),
+                       *self._kernel_args, out)
+        out[7:] -= self.omega2 * x[7:]
+        return out
+
     def kinetic_energy(self, x, v) -> float:
-        return 0.5 * float(v @ (self.mass_matrix(x) @ v))
+        return 0.5 * float(v @ self.mass_times(x, v))
 
     def strain_energy(self, x) -> float:
         eta = x[7:]
@@ -325,14 +338,14 @@ class ModalBody:
 
     def momenta(self, x, v):
         """Linear and angular momentum (about the origin) of the shell's material."""
-        M, (S, J, M_we) = self._mass_and_invariants(x)
-        P = M[:3] @ v
+        # M v: rows 0-2 the momentum P; rows 3-6 are 2 G^T h with h = S x A^T R' + J w +
+        # M_we^T eta' the angular momentum about the frame origin in frame components, and
+        # G G^T = |p|^2 I gives h back
+        Mv = self.mass_times(x, v)
+        P = Mv[:3]
         p = x[3:7]
-        A = rotation_matrix(p)
-        w = 2.0 * G_matrix(p) @ v[3:7]
-        Rd = v[:3]
-        L_rel = A @ (_cross(S, A.T @ Rd) + J @ w + v[7:] @ M_we)
-        return P, _cross(x[:3], P) + L_rel
+        h = G_matrix(p) @ Mv[3:7] / (2.0 * float(p @ p))
+        return P, _cross(x[:3], P) + rotation_matrix(p) @ h
 
     def gravity_force(self, x, g) -> np.ndarray:
         """Generalized gravity force ``(7 + n_m,)`` of the shell's material for ``g (3,)``."""
