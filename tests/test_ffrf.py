@@ -98,7 +98,8 @@ def test_energy_and_momenta_are_the_ancf_shells():
     assert abs(body.kinetic_energy(x, v) - T_ref) <= 1e-9 * T_ref
     assert np.abs(Pb - P_ref).max() <= 1e-9 * np.abs(P_ref).max()
     assert np.abs(Lb - L_ref).max() <= 1e-9 * np.abs(L_ref).max()
-    assert np.abs(body.mass_times(x, v) - body.mass_matrix(x) @ v).max() <= 1e-12 * np.abs(Pb).max()
+    Mv = body.mass_matrix(x) @ v
+    assert np.abs(body.mass_times(x, v) - Mv).max() <= 1e-12 * np.abs(Mv).max()
 
 
 def test_compiled_residual_equals_the_array_form():
