@@ -430,6 +430,30 @@ class Assembly:
         self._first_cache = (None, None, None, None, None)
         return restart
 
+    # ------------------------------------------------------------------ co-rotated factors
+    def corotation_reference(self, q):
+        """Every shell's node positions ``(n_nodes, 3)`` at ``q`` (where the Newton matrix was
+        factorized), for :meth:`corotations`; ``None`` without shells."""
+        if not self.shells:
+            return None
+        return [q[sh.body.offset + sh.body.position_dofs] for sh in self.shells]
+
+    def corotations(self, q, ref):
+        """``[(idx (n_vec, 3), R (3, 3))]``: each shell's coordinate vectors and the rotation of its
+        nodes from ``ref`` to ``q`` (the least-squares rigid fit, Kabsch)."""
+        H = []
+        for sh, X in zip(self.shells, ref):
+            x = q[sh.body.offset + sh.body.position_dofs]
+            H.append((X - X.mean(axis=0)).T @ (x - x.mean(axis=0)))
+        U, _, Vt = np.linalg.svd(np.array(H))
+        V, Ut = np.swapaxes(Vt, 1, 2), np.swapaxes(U, 1, 2)
+        d = np.sign(np.linalg.det(V @ Ut))
+        D = np.zeros((len(H), 3, 3))
+        D[:, 0, 0] = D[:, 1, 1] = 1.0
+        D[:, 2, 2] = d
+        R = V @ D @ Ut
+        return [(sh.vec_idx, R[i]) for i, sh in enumerate(self.shells)]
+
     # ------------------------------------------------------------------ diagnostics
     def energies(self, q, v, t=None):
         T, V = 0.0, 0.0

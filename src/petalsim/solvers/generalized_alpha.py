@@ -35,6 +35,19 @@ in fast rotation), and a failure with fresh ones halves the step (up to ``max_st
 times; the step grows back after four converged sub-steps), as in scipy's ``radau.py``. The
 predictor extrapolates ``q''`` and ``lambda`` linearly from the last two steps.
 
+Co-rotated factors (``NewtonOptions.corotate``; the F-DST runs set it): an ANCF shell's coordinates are
+all global vectors (positions and slopes) and its internal forces are objective, so a rigid
+rotation ``R`` of the shell turns its block of the iteration matrix into ``T S_t T^T``,
+``T = I (x) R`` (its mass matrix is invariant). With old factors, each shell's rotation since the
+factorization (least-squares fit of its nodes) is therefore applied to the solve,
+``dx = Q S_old^-1 Q^T rhs`` with ``Q`` the shells' ``T`` (identity on the other coordinates and
+the multipliers). Without it a rotating thin shell's old matrix puts membrane stiffness into
+bending directions: in the telescope's deployment the factors failed within a step (contraction
+rates 0.6-1.8); with it the constraint couplings carry the only mismatch, of the order of the
+rotation since the factorization. The price: a common translation of all bodies is no longer
+corrected exactly by each increment, so a free-floating system's linear momentum holds to the
+Newton tolerance (measured 3e-11 to 1.4e-9 of a swinging plate's momentum) instead of round-off.
+
 Convergence test (force residuals are not used: for ANCF shells they stall at ~1e-6 relative
 from round-off in the membrane forces while the increments still converge):
 
@@ -122,6 +135,7 @@ class Integrator:
         self._reproducible = newton.factorization_cost is not None
         self._lu = None
         self._lu_key = None
+        self._corot_ref = None
         self._need_refactor = True
         proj = newton.projection
         self.projection = (scheme.rho_inf == 1.0) if proj is None else bool(proj)
@@ -159,6 +173,8 @@ class Integrator:
         self._lu = factorize(A, self.linear_solver, previous, self._reproducible)
         self._lu_key = key
         self._need_refactor = False
+        ref = getattr(self.p, "corotation_reference", None)
+        self._corot_ref = ref(q) if (ref is not None and self.newton.corotate) else None
         self.stats["n_factorizations"] += 1
         dt = self._clock() - t0
         self._t_fact = 0.7 * self._t_fact + 0.3 * dt if self._t_fact else dt
@@ -272,12 +288,23 @@ class Integrator:
             nmax = max(nmax, min(4 * nmax, int(self._t_fact / self._t_iter)))
         norm_old, rate, max_rate, lam_old = None, None, 0.0, None
         bumps, norm_first = 0, None
+        # old factors of shells that rotated since: solve with them in the shells' rotated bases
+        rots = None
+        if not fresh and self._corot_ref is not None:
+            rots = [(i, R) for i, R in self.p.corotations(q, self._corot_ref)
+                    if 3.0 - np.trace(R) > 1e-14]
         r, phi = self._residual(tn, q, v, acc, lam)
         for it in range(1, nmax + 1):
             rhs = np.concatenate([-c * r, -s * phi])
             if inactive.any():
                 rhs[n:][inactive] = -(c / s) * lam[inactive]
+            if rots:
+                for i, R in rots:
+                    rhs[i] = rhs[i] @ R
             x = self._lu.solve(rhs)
+            if rots:
+                for i, R in rots:
+                    x[i] = x[i] @ R.T
             self.stats["n_newton"] += 1
             dq = x[:n]
             norm = float(np.max(np.abs(dq) / self._weights(q))) if n else 0.0

@@ -38,6 +38,12 @@ class NewtonOptions:
     linear_solver : the sparse LU of the iteration matrix: ``"auto"`` (default: PARDISO when the
         optional ``petalsim[pardiso]`` is installed, else SuperLU), ``"superlu"`` or
         ``"pardiso"`` (:mod:`petalsim.solvers.linalg`). They agree to the Newton tolerance.
+    corotate : solve with old factors in the bases of the shells rotated since the
+        factorization (see :mod:`petalsim.solvers.generalized_alpha`): far fewer factorizations
+        when thin shells rotate (the F-DST runs set it). Only the iteration changes, not what it
+        converges to; but a common translation is then no longer corrected exactly, so the
+        linear momentum of a free-floating system holds to the Newton tolerance instead of to
+        round-off (off by default for that).
     """
 
     tol: float = 1e-10
@@ -49,6 +55,7 @@ class NewtonOptions:
     projection: bool | None = None
     factorization_cost: float | None = None
     linear_solver: str = "auto"
+    corotate: bool = False
 
     def __post_init__(self):
         from .linalg import LINEAR_SOLVERS
@@ -63,6 +70,8 @@ class NewtonOptions:
             v = getattr(self, name)
             if not isinstance(v, int) or v < 1:
                 raise InputError(f"newton.{name}: must be an integer >= 1, got {v!r}")
+        if not isinstance(self.corotate, bool):
+            raise InputError(f"newton.corotate: must be True or False, got {self.corotate!r}")
         if self.projection not in (None, True, False):
             raise InputError(f"newton.projection: must be None, True or False, got {self.projection!r}")
         c = self.factorization_cost
