@@ -47,6 +47,9 @@ rates 0.6-1.8); with it the constraint couplings carry the only mismatch, of the
 rotation since the factorization. The price: a common translation of all bodies is no longer
 corrected exactly by each increment, so a free-floating system's linear momentum holds to the
 Newton tolerance (measured 3e-11 to 1.4e-9 of a swinging plate's momentum) instead of round-off.
+Co-rotated factors stay usable for many steps, so their excess iterations (beyond a fresh
+Jacobian's 2 per step) are summed from the factorization on, and the factors renewed once the
+sum costs more than a factorization.
 
 Convergence test (force residuals are not used: for ANCF shells they stall at ~1e-6 relative
 from round-off in the membrane forces while the increments still converge):
@@ -136,6 +139,7 @@ class Integrator:
         self._lu = None
         self._lu_key = None
         self._corot_ref = None
+        self._excess_iterations = 0
         self._need_refactor = True
         proj = newton.projection
         self.projection = (scheme.rho_inf == 1.0) if proj is None else bool(proj)
@@ -173,11 +177,22 @@ class Integrator:
         self._lu = factorize(A, self.linear_solver, previous, self._reproducible)
         self._lu_key = key
         self._need_refactor = False
+        self._excess_iterations = 0
         ref = getattr(self.p, "corotation_reference", None)
         self._corot_ref = ref(q) if (ref is not None and self.newton.corotate) else None
         self.stats["n_factorizations"] += 1
         dt = self._clock() - t0
         self._t_fact = 0.7 * self._t_fact + 0.3 * dt if self._t_fact else dt
+
+    def _paid_for(self, it: int) -> bool:
+        """True when the iterations a fresh Jacobian would save (it needs about 2) cost more than
+        a factorization: in this step, or, with co-rotated factors (which stay usable long
+        enough for a slow excess to add up), summed over the steps since the factorization."""
+        excess = max(0, it - 2)
+        if self._corot_ref is not None:
+            self._excess_iterations += excess
+            excess = self._excess_iterations
+        return excess * self._t_iter > self._t_fact
 
     def _factorize(self, A):
         """Factors of a matrix apart from the Newton iteration's (initial conditions, projections)."""
@@ -441,7 +456,7 @@ class Integrator:
         if max_rate > max(self.newton.refactor_rate, hard) or (cheap and max_rate > self.newton.refactor_rate):
             self._need_refactor = True
             self.stats["n_refactor_rate"] += 1
-        elif not fresh and (it - 2) * self._t_iter > self._t_fact:
+        elif not fresh and self._paid_for(it):
             self._need_refactor = True
             self.stats["n_refactor_cost"] += 1
         return new, it, nf, phi
