@@ -69,9 +69,9 @@ def test_the_shells_rotation_is_recovered_from_its_nodes():
     q = p.q0.copy()
     q[body.offset:body.offset + body.n] = _rigidly_moved(None, p.q0[body.offset:body.offset + body.n],
                                                         R, np.array([0.1, 0.0, -0.3]))
-    (idx, R_fit), = p.corotations(q, ref)
+    (sl, R_fit), = p.corotations(q, ref)
     assert np.abs(R_fit - R).max() <= 1e-12
-    assert idx.shape == (body.n // 3, 3) and idx[0, 0] == body.offset
+    assert (sl.start, sl.stop) == (body.offset, body.offset + body.n)
 
 
 @pytest.mark.parametrize("adaptive", [False, True])

@@ -439,8 +439,9 @@ class Assembly:
         return [q[sh.body.offset + sh.body.position_dofs] for sh in self.shells]
 
     def corotations(self, q, ref):
-        """``[(idx (n_vec, 3), R (3, 3))]``: each shell's coordinate vectors and the rotation of its
-        nodes from ``ref`` to ``q`` (the least-squares rigid fit, Kabsch)."""
+        """``[(sl, R (3, 3))]``: each shell's coordinates (a slice of 3-vectors: positions and
+        slopes) and the rotation of its nodes from ``ref`` to ``q`` (least-squares rigid fit,
+        Kabsch)."""
         H = []
         for sh, X in zip(self.shells, ref):
             x = q[sh.body.offset + sh.body.position_dofs]
@@ -452,7 +453,7 @@ class Assembly:
         D[:, 0, 0] = D[:, 1, 1] = 1.0
         D[:, 2, 2] = d
         R = V @ D @ Ut
-        return [(sh.vec_idx, R[i]) for i, sh in enumerate(self.shells)]
+        return [(sh.sl, R[i]) for i, sh in enumerate(self.shells)]
 
     # ------------------------------------------------------------------ diagnostics
     def energies(self, q, v, t=None):

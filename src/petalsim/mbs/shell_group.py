@@ -22,7 +22,6 @@ class ShellBlock:
     def __init__(self, body, g):
         self.body = body
         self.sl = slice(body.offset, body.offset + body.n)
-        self.vec_idx = (body.offset + np.arange(body.n)).reshape(-1, 3)   # every coordinate is a 3-vector
         self.M = body.M
         self.fg = body.M @ body.gravity_vector(g)
         self.beta = body.damping

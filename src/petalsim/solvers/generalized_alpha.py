@@ -306,20 +306,20 @@ class Integrator:
         # old factors of shells that rotated since: solve with them in the shells' rotated bases
         rots = None
         if not fresh and self._corot_ref is not None:
-            rots = [(i, R) for i, R in self.p.corotations(q, self._corot_ref)
+            rots = [(sl, R) for sl, R in self.p.corotations(q, self._corot_ref)
                     if 3.0 - np.trace(R) > 1e-14]
         r, phi = self._residual(tn, q, v, acc, lam)
         for it in range(1, nmax + 1):
             rhs = np.concatenate([-c * r, -s * phi])
             if inactive.any():
                 rhs[n:][inactive] = -(c / s) * lam[inactive]
-            if rots:
-                for i, R in rots:
-                    rhs[i] = rhs[i] @ R
+            if rots:                  # rhs <- Q^T rhs, x <- Q x: R^T / R on each 3-vector
+                for sl, R in rots:
+                    rhs[sl] = (rhs[sl].reshape(-1, 3) @ R).ravel()
             x = self._lu.solve(rhs)
             if rots:
-                for i, R in rots:
-                    x[i] = x[i] @ R.T
+                for sl, R in rots:
+                    x[sl] = (x[sl].reshape(-1, 3) @ R.T).ravel()
             self.stats["n_newton"] += 1
             dq = x[:n]
             norm = float(np.max(np.abs(dq) / self._weights(q))) if n else 0.0
