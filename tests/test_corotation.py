@@ -5,7 +5,7 @@ Its basis is exact: an ANCF shell's internal force is objective and its coordina
 vectors, so a rigid motion ``q -> T q + d`` (``T = I (x) R``) gives ``f(T q + d) = T f(q)`` and
 ``K(T q + d) = T K(q) T^T``; the mass matrix is constant. The option changes the iteration only:
 runs with and without it agree to the Newton tolerance, with fewer factorizations when shells
-rotate.
+rotate, and a free-floating model's linear momentum stays conserved to round-off.
 """
 import numpy as np
 import pytest
@@ -89,13 +89,12 @@ def test_corotated_factors_change_the_iteration_not_the_run(adaptive):
                          newton=NewtonOptions(tol=1e-12, factorization_cost=10.0, corotate=corotate))
         assert out.success, out.message
         runs[corotate] = (out.coordinates(plate), out.joint_angle(j), out.stats["n_factorizations"])
-        # free floating: the total linear momentum stays zero, to round-off with plain factors
-        # and to the Newton tolerance with co-rotated ones (they rotate the shell's part of each
-        # increment, so a common translation is no longer corrected exactly; measured 3e-11 of
-        # the plate's own momentum with fixed steps, 1.4e-9 with the larger adaptive ones)
+        # free floating: the total linear momentum stays zero to round-off with co-rotated
+        # factors too (their increments get the common translation that makes the momentum
+        # balance exact; without it it drifted by 3e-11 / 1.4e-9 of the plate's momentum here)
         body = s._bodies[plate.index]
         P_plate = np.abs([body.linear_momentum(v) for v in out.v[:, 7:]]).max()
-        assert np.abs(out.momentum_linear).max() < (1e-8 if corotate else 1e-14) * P_plate
+        assert np.abs(out.momentum_linear).max() < 1e-13 * P_plate       # measured 4e-15
     (q0, a0, f0), (q1, a1, f1) = runs[False], runs[True]
     tol = 3e-8 if adaptive else 1e-9
     print(f"adaptive {adaptive}: angle {np.abs(a1 - a0).max() / np.ptp(a0):.1e}, coordinates "

@@ -124,9 +124,7 @@ def test_rigid_body_and_plate_spun_up_by_internal_torque():
 
     Linear momentum and centre of mass exact; angular momentum to < 1e-9 of the plate's angular
     momentum for a slow spin-up (generalized-alpha's angular-momentum error grows like
-    rate^2 dt^2, see test_mbs_rigid). Exact with Newton increments that treat a common
-    translation exactly: co-rotated factors are off here (they rotate the shell's part of each
-    increment, so the momentum holds to the Newton tolerance; tests/test_corotation.py).
+    rate^2 dt^2, see test_mbs_rigid).
     """
     mesh, el = _plate(1.0, 0.5, 4, 2, 2e-3, origin=(0.2, -0.25))
     s = ps.System(gravity=None)
@@ -134,8 +132,7 @@ def test_rigid_body_and_plate_spun_up_by_internal_torque():
     plate = s.add_shell(el)
     j = s.add_revolute(hub, plate, points=mesh.nodes[mesh.node_sets["u0"]], axis=(0, 1, 0))
     s.add_joint_torque(j, lambda t: 2e-3 * np.sin(np.pi * t) ** 2 if t < 1.0 else 0.0)
-    out = s.simulate(1.5, 1e-3, rho_inf=0.9, output_every=10,
-                     newton=ps.NewtonOptions(tol=1e-11, corotate=False))
+    out = s.simulate(1.5, 1e-3, rho_inf=0.9, output_every=10, newton=ps.NewtonOptions(tol=1e-11))
     assert out.success
     P, L, com = out.momentum_linear, out.momentum_angular, out.center_of_mass
     body = s._bodies[plate.index]

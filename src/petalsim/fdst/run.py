@@ -83,8 +83,7 @@ def run_scenario(scenario, *, on_output=None, should_stop=None, newton: NewtonOp
     obs = FdstObserver(model)
     sim, out = scenario.simulation, scenario.output
     control = StepControl(sim.tolerance) if sim.step_control == "adaptive" else None
-    # co-rotated factors: the petals' rotation would otherwise stale the Newton matrix in a step
-    newton = newton or NewtonOptions(linear_solver=sim.linear_solver, corotate=True)
+    newton = newton or NewtonOptions(linear_solver=sim.linear_solver)
     integ = Integrator(problem, GeneralizedAlpha(sim.rho_inf), newton, control)
     n_frames = [0]
     last = {}

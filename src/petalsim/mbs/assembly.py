@@ -438,6 +438,15 @@ class Assembly:
             return None
         return [q[sh.body.offset + sh.body.position_dofs] for sh in self.shells]
 
+    def translation_rows(self) -> np.ndarray:
+        """``(3, n_pos)`` coordinates that a common translation along x, y, z moves by one (every
+        node position of the shells, the positions of the rigid bodies and hybrid bodies'
+        frames)."""
+        cols = [sh.body.offset + sh.body.position_dofs for sh in self.shells]
+        if self.group is not None:
+            cols.append(self.group.ir)
+        return np.concatenate(cols, axis=0).T.copy() if cols else np.zeros((3, 0), np.int64)
+
     def corotations(self, q, ref):
         """``[(sl, R (3, 3))]``: each shell's coordinates (a slice of 3-vectors: positions and
         slopes) and the rotation of its nodes from ``ref`` to ``q`` (least-squares rigid fit,

@@ -35,7 +35,7 @@ in fast rotation), and a failure with fresh ones halves the step (up to ``max_st
 times; the step grows back after four converged sub-steps), as in scipy's ``radau.py``. The
 predictor extrapolates ``q''`` and ``lambda`` linearly from the last two steps.
 
-Co-rotated factors (``NewtonOptions.corotate``; the F-DST runs set it): an ANCF shell's coordinates are
+Co-rotated factors (``NewtonOptions.corotate``, on by default): an ANCF shell's coordinates are
 all global vectors (positions and slopes) and its internal forces are objective, so a rigid
 rotation ``R`` of the shell turns its block of the iteration matrix into ``T S_t T^T``,
 ``T = I (x) R`` (its mass matrix is invariant). With old factors, each shell's rotation since the
@@ -44,9 +44,12 @@ factorization (least-squares fit of its nodes) is therefore applied to the solve
 the multipliers). Without it a rotating thin shell's old matrix puts membrane stiffness into
 bending directions: in the telescope's deployment the factors failed within a step (contraction
 rates 0.6-1.8); with it the constraint couplings carry the only mismatch, of the order of the
-rotation since the factorization. The price: a common translation of all bodies is no longer
-corrected exactly by each increment, so a free-floating system's linear momentum holds to the
-Newton tolerance (measured 3e-11 to 1.4e-9 of a swinging plate's momentum) instead of round-off.
+rotation since the factorization. A common translation of all bodies would then no longer be
+corrected exactly by each increment (a free-floating plate's linear momentum drifted by 3e-11 to
+1.4e-9 of its own); for a free-floating model (its residual and constraints invariant under a
+translation, checked once per run) each co-rotated increment is therefore given the common
+translation that makes its summed translational rows exact, ``t^T M dq = -c t^T r``, and the
+linear momentum is conserved to round-off as with plain factors.
 Co-rotated factors stay usable for many steps, so their excess iterations (beyond a fresh
 Jacobian's 2 per step) are summed from the factorization on, and the factors renewed once the
 sum costs more than a factorization.
@@ -139,6 +142,7 @@ class Integrator:
         self._lu = None
         self._lu_key = None
         self._corot_ref = None
+        self._translations = False    # not checked yet (see _translation_symmetry)
         self._excess_iterations = 0
         self._need_refactor = True
         proj = newton.projection
@@ -180,6 +184,8 @@ class Integrator:
         self._excess_iterations = 0
         ref = getattr(self.p, "corotation_reference", None)
         self._corot_ref = ref(q) if (ref is not None and self.newton.corotate) else None
+        if self._corot_ref is not None and self._translations is False:
+            self._translations = self._translation_symmetry(t, q, v, a, lam)
         self.stats["n_factorizations"] += 1
         dt = self._clock() - t0
         self._t_fact = 0.7 * self._t_fact + 0.3 * dt if self._t_fact else dt
@@ -193,6 +199,39 @@ class Integrator:
             self._excess_iterations += excess
             excess = self._excess_iterations
         return excess * self._t_iter > self._t_fact
+
+    def _translation_symmetry(self, t, q, v, a, lam):
+        """The coordinates a common translation moves ``(3, n_pos)`` and the total mass, if the
+        model is free floating (its residual and constraints do not change under a translation,
+        checked once with one residual per axis), else ``None``."""
+        rows_of = getattr(self.p, "translation_rows", None)
+        if rows_of is None:
+            return None
+        T = rows_of()
+        r0, phi0 = self.p.residual(t, q, v, a, lam)
+        d = 1e-3 * self._L
+        tol = 100.0 * float(getattr(self.p, "force_noise", 0.0)) + 1e-10 * float(np.abs(r0).max())
+        for k in range(3):
+            qk = q.copy()
+            qk[T[k]] += d
+            rk, phik = self.p.residual(t, qk, v, a, lam)
+            if np.abs(rk - r0).max() > tol or (phik.size and np.abs(phik - phi0).max() > 1e-9 * d):
+                return None
+        e = np.zeros((3, self.n))
+        for k in range(3):
+            e[k, T[k]] = 1.0
+        mass = np.array([self.p.momenta(q, e[k])[0][k] for k in range(3)])
+        return T, mass
+
+    def _translate_exactly(self, q, dq, r, c):
+        """Add to ``dq`` the common translation that makes its momentum balance exact: the rows
+        summed over a translation read ``t^T M dq = -c t^T r`` for a free-floating model (its
+        forces and constraints are translation invariant), which co-rotated factors satisfy
+        only approximately; a translation leaves the constraints and elastic forces unchanged."""
+        T, mass = self._translations
+        P = self.p.momenta(q, dq)[0]
+        for k in range(3):
+            dq[T[k]] += (-c * r[T[k]].sum() - P[k]) / mass[k]
 
     def _factorize(self, A):
         """Factors of a matrix apart from the Newton iteration's (initial conditions, projections)."""
@@ -320,6 +359,8 @@ class Integrator:
             if rots:
                 for sl, R in rots:
                     x[sl] = (x[sl].reshape(-1, 3) @ R.T).ravel()
+                if self._translations is not None:
+                    self._translate_exactly(q, x[:n], r, c)
             self.stats["n_newton"] += 1
             dq = x[:n]
             norm = float(np.max(np.abs(dq) / self._weights(q))) if n else 0.0

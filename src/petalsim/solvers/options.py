@@ -40,10 +40,7 @@ class NewtonOptions:
         ``"pardiso"`` (:mod:`petalsim.solvers.linalg`). They agree to the Newton tolerance.
     corotate : solve with old factors in the bases of the shells rotated since the
         factorization (see :mod:`petalsim.solvers.generalized_alpha`): far fewer factorizations
-        when thin shells rotate (the F-DST runs set it). Only the iteration changes, not what it
-        converges to; but a common translation is then no longer corrected exactly, so the
-        linear momentum of a free-floating system holds to the Newton tolerance instead of to
-        round-off (off by default for that).
+        when thin shells rotate. Only the iteration changes, not what it converges to.
     """
 
     tol: float = 1e-10
@@ -55,7 +52,7 @@ class NewtonOptions:
     projection: bool | None = None
     factorization_cost: float | None = None
     linear_solver: str = "auto"
-    corotate: bool = False
+    corotate: bool = True
 
     def __post_init__(self):
         from .linalg import LINEAR_SOLVERS
