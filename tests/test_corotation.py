@@ -13,21 +13,13 @@ import pytest
 import petalsim as ps
 from petalsim.fdst.model import build_geometry, build_laminate
 from petalsim.solvers import NewtonOptions, StepControl
-from petalsim.mesh import rectangle
 from test_linear_solvers import _hub_and_plate
 
 
 def _swinging_plate():
-    """A 2 mm aluminium plate hinged to a heavy free hub and swung through ~40 degrees by a
-    joint torque pulse (the hub barely counter-rotates)."""
-    mesh = rectangle(1.0, 0.5, 4, 2, origin=(0.2, -0.25))
-    el = ps.KirchhoffShell(mesh, ps.Laminate.isotropic(70e9, 0.33, 2700.0, 2e-3))
-    s = ps.System(gravity=None)
-    hub = s.add_rigid_body(500.0, np.diag([50.0, 40.0, 30.0]), (0.0, 0.0, 0.0))
-    plate = s.add_shell(el)
-    j = s.add_revolute(hub, plate, points=mesh.nodes[mesh.node_sets["u0"]], axis=(0, 1, 0))
-    s.add_joint_torque(j, lambda t: 12.0 * np.sin(np.pi * t / 0.3) ** 2 if t < 0.3 else 0.0)
-    return s, plate, j
+    """The plate hinged to a heavy free hub and swung through ~40 degrees by a joint torque
+    pulse (the hub barely counter-rotates)."""
+    return _hub_and_plate(hub_mass=500.0, hub_inertia=(50.0, 40.0, 30.0), torque=12.0, duration=0.3)
 
 
 def _rotation(axis, angle):

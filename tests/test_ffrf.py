@@ -41,15 +41,20 @@ def mass_properties(el):
     return m, com, np.trace(U) * np.eye(3) - U
 
 
+def _modal_petal(n_modes, **options):
+    """A coarse petal by hybrid coordinates on a light frame: ``(element, modal body)``."""
+    el, nodes, P, A = petal(3, 4)
+    s = ps.System(gravity=None)
+    frame = s.add_rigid_body(2e-4, np.eye(3) * 1e-6, P.mean(axis=0), orientation=A)
+    s.add_modal_shell(frame, el, nodes, n_modes, **options)
+    return el, next(b for b in s._bodies if b.kind == "modal")
+
+
 def test_inertial_forces_are_the_ancf_shells_projected():
     """At a random state, the modal body's inertial residual equals J^T M (J a + J' v) of the
     ANCF shell it represents (J = d(ANCF coordinates)/d(R, p, eta), by differences), and its
     mass matrix J^T M J (both on the tangent space of the Euler-parameter normalization)."""
-    el, nodes, P, A = petal(3, 4)
-    s = ps.System(gravity=None)
-    frame = s.add_rigid_body(2e-4, np.eye(3) * 1e-6, P.mean(axis=0), orientation=A)
-    s.add_modal_shell(frame, el, nodes, 5)
-    body = next(b for b in s._bodies if b.kind == "modal")
+    el, body = _modal_petal(5)
     rng = np.random.default_rng(0)
     n = 12
     x = np.concatenate([0.1 * rng.normal(size=3), rng.normal(size=4), 1e-3 * rng.normal(size=5)])
@@ -75,11 +80,7 @@ def test_energy_and_momenta_are_the_ancf_shells():
     compiled ``M v``) equal those of the ANCF shell it represents, ``1/2 sum M_ab c'_a . c'_b``,
     ``sum M_ab t_a c'_b`` and ``sum M_ab c_a x c'_b`` (scalar mass matrix, ``t`` = 1 on the
     position coefficients), to 1e-9 (the difference Jacobian)."""
-    el, nodes, P, A = petal(3, 4)
-    s = ps.System(gravity=None)
-    frame = s.add_rigid_body(2e-4, np.eye(3) * 1e-6, P.mean(axis=0), orientation=A)
-    s.add_modal_shell(frame, el, nodes, 5)
-    body = next(b for b in s._bodies if b.kind == "modal")
+    el, body = _modal_petal(5)
     rng = np.random.default_rng(4)
     x = np.concatenate([0.1 * rng.normal(size=3), rng.normal(size=4), 1e-3 * rng.normal(size=5)])
     x[3:7] /= np.linalg.norm(x[3:7])
@@ -107,11 +108,7 @@ def test_compiled_residual_equals_the_array_form():
     (checked above against the ANCF shell): equal to 1e-12 at random states, Euler parameters off
     the unit sphere and modal damping included; so are the tangents by compiled differences and
     by the batched ones (1e-9: round-off over the 1e-6 difference steps)."""
-    el, nodes, P, A = petal(3, 4)
-    s = ps.System(gravity=None)
-    frame = s.add_rigid_body(2e-4, np.eye(3) * 1e-6, P.mean(axis=0), orientation=A)
-    s.add_modal_shell(frame, el, nodes, 6, damping=1e-3)
-    body = next(b for b in s._bodies if b.kind == "modal")
+    el, body = _modal_petal(6, damping=1e-3)
     rng = np.random.default_rng(7)
     for _ in range(5):
         x, v, a = (rng.normal(size=13) for _ in range(3))

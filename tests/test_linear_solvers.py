@@ -17,16 +17,17 @@ needs_pardiso = pytest.mark.skipif(not pardiso.available(), reason="petalsim[par
 
 
 
-def _hub_and_plate():
-    """A free-floating hub and a 2 mm aluminium plate hinged to it, spun up by a joint torque:
-    shells, a rigid body, a revolute joint (saddle-point matrix with multipliers)."""
+def _hub_and_plate(hub_mass=10.0, hub_inertia=(0.5, 0.4, 0.3), torque=0.4, duration=0.2):
+    """A free-floating hub and a 2 mm aluminium plate hinged to it, spun up by a joint torque
+    pulse ``torque sin^2(pi t / duration)`` [N m]: shells, a rigid body, a revolute joint
+    (saddle-point matrix with multipliers)."""
     mesh = rectangle(1.0, 0.5, 4, 2, origin=(0.2, -0.25))
     el = ps.KirchhoffShell(mesh, ps.Laminate.isotropic(70e9, 0.33, 2700.0, 2e-3))
     s = ps.System(gravity=None)
-    hub = s.add_rigid_body(10.0, np.diag([0.5, 0.4, 0.3]), (0.0, 0.0, 0.0))
+    hub = s.add_rigid_body(hub_mass, np.diag(hub_inertia), (0.0, 0.0, 0.0))
     plate = s.add_shell(el)
     j = s.add_revolute(hub, plate, points=mesh.nodes[mesh.node_sets["u0"]], axis=(0, 1, 0))
-    s.add_joint_torque(j, lambda t: 0.4 * np.sin(np.pi * t / 0.2) ** 2 if t < 0.2 else 0.0)
+    s.add_joint_torque(j, lambda t: torque * np.sin(np.pi * t / duration) ** 2 if t < duration else 0.0)
     return s, plate, j
 
 

@@ -25,6 +25,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..mbs.rotation import rigid_fits
+
 VARIABLES: dict[str, tuple[tuple[str, ...], str, str]] = {
     "opening_angle": (("petal",), "rad", "opening angle of the hinge (0 folded, the fold angle when deployed)"),
     "opening_rate": (("petal",), "rad s-1", "time derivative of opening_angle (positive while opening)"),
@@ -65,26 +67,8 @@ VARIABLES: dict[str, tuple[tuple[str, ...], str, str]] = {
 def rigid_fit(X: np.ndarray, x: np.ndarray, w: np.ndarray | None = None):
     """Best rigid motion ``x ~ R X + t`` in the least-squares sense (Kabsch). Returns ``R, t``."""
     w = np.ones(len(X)) if w is None else np.asarray(w, float)
-    R, t = _rigid_fits([(X, x, w)])
+    R, t = rigid_fits([(X, x, w)])
     return R[0], t[0]
-
-
-def _rigid_fits(items):
-    """:func:`rigid_fit` of several point sets ``[(X, x, w), ...]``: ``R (k, 3, 3)``, ``t (k, 3)``,
-    the SVDs in one batched call."""
-    H, cX, cx = [], [], []
-    for X, x, w in items:
-        wn = w / w.sum()
-        cX.append(wn @ X)
-        cx.append(wn @ x)
-        H.append((X - cX[-1]).T @ ((x - cx[-1]) * wn[:, None]))
-    U, _, Vt = np.linalg.svd(np.array(H))
-    V, Ut = np.swapaxes(Vt, 1, 2), np.swapaxes(U, 1, 2)
-    D = np.zeros((len(items), 3, 3))
-    D[:, 0, 0] = D[:, 1, 1] = 1.0
-    D[:, 2, 2] = np.sign(np.linalg.det(V @ Ut))
-    R = V @ D @ Ut
-    return R, np.array(cx) - np.einsum("kij,kj->ki", R, np.array(cX))
 
 
 #: a petal counts as deployed within this angle of its deployed stop [rad] (0.01 deg)
@@ -103,7 +87,7 @@ def surface_rms_many(items) -> np.ndarray:
     """:func:`surface_rms` of several surfaces ``items = [(X, N, x, w), ...]`` (``(n_i, 3)``
     points, normals, current points and ``(n_i,)`` weights each), the rigid fits' SVDs in one
     batched call (the output path evaluates the nine sub-mirrors at every frame)."""
-    R, t = _rigid_fits([(X, x, w) for X, _, x, w in items])
+    R, t = rigid_fits([(X, x, w) for X, _, x, w in items])
     out = np.empty(len(items))
     for k, (X, N, x, w) in enumerate(items):
         dev = np.einsum("ij,ij->i", (x - t[k]) @ R[k] - X, N)

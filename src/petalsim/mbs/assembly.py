@@ -32,7 +32,7 @@ from .constraints import AngleConstraint, Attachment, Normalization, _attachment
 from .forces import TorsionalSpringDamper
 from .joints import Revolute, RevoluteBatch
 from .pattern import SparsePattern
-from .rotation import rotate_hessian_tensor
+from .rotation import rigid_fits, rotate_hessian_tensor
 from .shell_group import ShellBlock, ShellGroup
 from ..threads import run_balanced
 
@@ -436,13 +436,13 @@ class Assembly:
         factorized), for :meth:`corotations`; ``None`` without shells."""
         if not self.shells:
             return None
-        return [q[sh.body.offset + sh.body.position_dofs] for sh in self.shells]
+        return [q[sh.pos_idx] for sh in self.shells]
 
     def translation_rows(self) -> np.ndarray:
         """``(3, n_pos)`` coordinates that a common translation along x, y, z moves by one (every
         node position of the shells, the positions of the rigid bodies and hybrid bodies'
         frames)."""
-        cols = [sh.body.offset + sh.body.position_dofs for sh in self.shells]
+        cols = [sh.pos_idx for sh in self.shells]
         if self.group is not None:
             cols.append(self.group.ir)
         return np.concatenate(cols, axis=0).T.copy() if cols else np.zeros((3, 0), np.int64)
@@ -451,17 +451,7 @@ class Assembly:
         """``[(sl, R (3, 3))]``: each shell's coordinates (a slice of 3-vectors: positions and
         slopes) and the rotation of its nodes from ``ref`` to ``q`` (least-squares rigid fit,
         Kabsch)."""
-        H = []
-        for sh, X in zip(self.shells, ref):
-            x = q[sh.body.offset + sh.body.position_dofs]
-            H.append((X - X.mean(axis=0)).T @ (x - x.mean(axis=0)))
-        U, _, Vt = np.linalg.svd(np.array(H))
-        V, Ut = np.swapaxes(Vt, 1, 2), np.swapaxes(U, 1, 2)
-        d = np.sign(np.linalg.det(V @ Ut))
-        D = np.zeros((len(H), 3, 3))
-        D[:, 0, 0] = D[:, 1, 1] = 1.0
-        D[:, 2, 2] = d
-        R = V @ D @ Ut
+        R, _ = rigid_fits([(X, q[sh.pos_idx], np.ones(len(X))) for sh, X in zip(self.shells, ref)])
         return [(sh.sl, R[i]) for i, sh in enumerate(self.shells)]
 
     # ------------------------------------------------------------------ diagnostics

@@ -211,24 +211,10 @@ class ModalBody:
 
     def mass_matrix(self, x):
         """``M (7 + n_m, 7 + n_m)`` over (R, p, eta) of the shell's material (the frame body's own
-        mass is the frame's). The last one is kept: the outputs ask for it several times at one
-        state (energy, momenta); callers must not modify it."""
-        return self._mass_and_invariants(x)[0]
-
-    def _mass_and_invariants(self, x):
-        """``(M, (S, J, M_we))`` at ``x``, the last state's kept."""
-        cached = getattr(self, "_M_cache", None)
-        if cached is not None and np.array_equal(cached[0], x):
-            return cached[1]
-        out = self._mass_matrix(x)
-        self._M_cache = (np.array(x, dtype=float), out)
-        return out
-
-    def _mass_matrix(self, x):
+        mass is the frame's). The energy and momenta need only ``M v`` (:meth:`mass_times`)."""
         p, eta = x[3:7], x[7:]
         A, G = rotation_matrix(p), G_matrix(p)
         S, J, _, M_we = (a[0] for a in self._invariants(eta[None]))
-        inv = (S, J, M_we)
         M_we = M_we.T                                   # (3, k)
         T = 2.0 * G                                     # w = T p'
         n = 7 + self.n
@@ -242,7 +228,7 @@ class ModalBody:
         M[3:7, :3] = M[:3, 3:7].T
         M[7:, :3] = M[:3, 7:].T
         M[7:, 3:7] = M[3:7, 7:].T
-        return M, inv
+        return M
 
     def residual(self, x, v, a) -> np.ndarray:
         """The residual at one state (:meth:`batch_residual`'s terms, compiled:
@@ -321,12 +307,8 @@ class ModalBody:
     def mass_times(self, x, v) -> np.ndarray:
         """``M(x) v`` without forming ``M``: the residual at ``(x, 0, v)`` (no velocity terms,
         acceleration ``v``) less its stiffness term ``omega^2 eta`` (one compiled call)."""
-        from ._ffrf_numba import modal_residual
-        x = np.ascontiguousarray(x, dtype=float)
-        out = np.empty(7 + self.n)
-        modal_residual(x, np.zeros(7 + self.n), np.ascontiguousarray(v, dtype=float),
-                       *self._kernel_args, out)
-        out[7:] -= self.omega2 * x[7:]
+        out = self.residual(x, np.zeros(7 + self.n), v)
+        out[7:] -= self.omega2 * np.asarray(x, dtype=float)[7:]
         return out
 
     def kinetic_energy(self, x, v) -> float:

@@ -194,3 +194,22 @@ def compiled_rotated_vectors():
 
 
 _COMPILED = None
+
+
+def rigid_fits(items):
+    """Best rigid motions ``x ~ R X + t`` (weighted least squares, Kabsch) of several point sets
+    ``[(X (n_i, 3), x (n_i, 3), w (n_i,)), ...]``: ``R (k, 3, 3)``, ``t (k, 3)``, the SVDs in one
+    batched call."""
+    H, cX, cx = [], [], []
+    for X, x, w in items:
+        wn = w / w.sum()
+        cX.append(wn @ X)
+        cx.append(wn @ x)
+        H.append((X - cX[-1]).T @ ((x - cx[-1]) * wn[:, None]))
+    U, _, Vt = np.linalg.svd(np.array(H))
+    V, Ut = np.swapaxes(Vt, 1, 2), np.swapaxes(U, 1, 2)
+    D = np.zeros((len(items), 3, 3))
+    D[:, 0, 0] = D[:, 1, 1] = 1.0
+    D[:, 2, 2] = np.sign(np.linalg.det(V @ Ut))
+    R = V @ D @ Ut
+    return R, np.array(cx) - np.einsum("kij,kj->ki", R, np.array(cX))

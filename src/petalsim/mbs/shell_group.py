@@ -22,6 +22,7 @@ class ShellBlock:
     def __init__(self, body, g):
         self.body = body
         self.sl = slice(body.offset, body.offset + body.n)
+        self.pos_idx = body.offset + body.position_dofs      # (n_nodes, 3) node positions
         self.M = body.M
         self.fg = body.M @ body.gravity_vector(g)
         self.beta = body.damping
