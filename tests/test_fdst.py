@@ -57,7 +57,10 @@ def test_free_floating_single_petal_conserves_momentum_and_center_of_mass(dampin
     petal_momentum = 0.293 * 0.33 * rate                          # [kg m/s]
     petal_angular_momentum = 0.01336 * rate                       # [kg m^2/s]
     assert np.abs(v["momentum_linear"]).max() < 1e-8 * petal_momentum
-    assert np.abs(v["momentum_angular"]).max() < 1e-8 * petal_angular_momentum
+    # the linear momentum is exact in every Newton increment; the angular momentum only to what
+    # the Newton test (increments below 1e-10 of the mirror's size) leaves of the residual's net
+    # moment: 4e-9 (rho_inf 0.9) to 6e-8 (0.8) of the petal's at 1 ms, 1e-11 at 0.5 ms
+    assert np.abs(v["momentum_angular"]).max() < 2e-7 * petal_angular_momentum
     assert np.abs(v["center_of_mass"] - v["center_of_mass"][0]).max() < 1e-12
     assert v["pointing_deviation"].max() > 0.0
     assert v["constraint_violation"].max() < 1e-9

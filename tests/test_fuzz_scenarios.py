@@ -160,7 +160,7 @@ SPEC = {
     "servo.table": F("table", ("s", "deg"), ()),
     "simulation.t_end": F("float", "s", 10.0, **POS),
     "simulation.dt": F("float", "s", 1e-3, **POS),
-    "simulation.rho_inf": F("float", "1", 0.9, lo=0.0, hi=1.0),
+    "simulation.rho_inf": F("float", "1", 0.8, lo=0.0, hi=1.0),
     "simulation.step_control": F("choice", default="fixed", choices=("fixed", "adaptive")),
     "simulation.tolerance": F("float", "1", 1e-6, **POS),
     "simulation.linear_solver": F("choice", default="auto", choices=("auto", "superlu", "pardiso")),

@@ -37,7 +37,7 @@ def test_defaults_are_the_fdst_model_in_si():
     assert s.elastic.latch and s.elastic.free_angle_offset == 0.0
     assert s.servo.law == "cycloidal" and s.servo.duration == pytest.approx(85 / 15)
     assert s.servo.rate == pytest.approx(15 * DEG)
-    assert (s.simulation.t_end, s.simulation.rho_inf) == (10.0, 0.9)
+    assert (s.simulation.t_end, s.simulation.rho_inf) == (10.0, 0.8)
     assert s.support == "center-fixed" and s.deploying == ()
     for k, name in enumerate(PETALS):
         p = s.petals[name]

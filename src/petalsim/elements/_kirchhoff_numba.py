@@ -357,6 +357,7 @@ def strain_energy_kernel(qc, ecoef, S, wdA, Tm, Aref, Bref, P, abd):  # pragma: 
     Xr = np.empty((nq, 3))
     nrm = np.empty((nq, 3))
     e6 = np.empty(6)
+    b = np.empty(3)
     U = 0.0
     for e in range(n_el):
         for q in range(nq):
@@ -381,7 +382,6 @@ def strain_energy_kernel(qc, ecoef, S, wdA, Tm, Aref, Bref, P, abd):  # pragma: 
                 X0 += P[e, q, r] * Xr[r, 0]
                 X1 += P[e, q, r] * Xr[r, 1]
                 X2 += P[e, q, r] * Xr[r, 2]
-            b = np.empty(3)
             for k in range(3):
                 b[k] = (g[q, 2 + k, 0] * nrm[q, 0] + g[q, 2 + k, 1] * nrm[q, 1]
                         + g[q, 2 + k, 2] * nrm[q, 2]) - Bref[e, q, k]

@@ -22,7 +22,7 @@ from ..elements.kirchhoff import KirchhoffShell
 from ..errors import InputError
 from ..laminate import Laminate
 from ..mbs import System
-from .scenario import Scenario, servo_motion
+from .scenario import Scenario, servo_breakpoints, servo_motion
 from .geometry import MirrorGeometry
 from .names import PETALS
 
@@ -222,7 +222,8 @@ def _add_drive(system: System, sc: Scenario, joint, spec, theta0: float) -> None
         def accel(t, law=law, t0=t0, th=theta0):
             return -float(servo_motion(law, th, max(0.0, t - t0))[2]) if t > t0 else 0.0
 
-        system.add_servo(joint, angle, rate, accel)
+        system.add_servo(joint, angle, rate, accel,
+                         breakpoints=[t0 + b for b in servo_breakpoints(law, theta0)])
     elif spec.drive == "elastic":
         e = sc.elastic
         # the spring is free at the fold angle plus the offset (a preload beyond the stop) and the

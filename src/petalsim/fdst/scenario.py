@@ -283,10 +283,10 @@ class Simulation:
     """Time integration (generalized-alpha)."""
     t_end: float = param(10.0, unit="s", check=POSITIVE, doc="end time of the simulation")
     dt: float = param(1e-3, unit="s", check=POSITIVE, doc="time step")
-    rho_inf: float = param(0.9, unit="1", check=Range(0.0, 1.0),
-                           doc="generalized-alpha spectral radius at infinite frequency (1 = no numerical damping)")
+    rho_inf: float = param(0.8, unit="1", check=Range(0.0, 1.0),
+                           doc="generalized-alpha spectral radius at infinite frequency (1 = no numerical damping; the thin shells' unresolved high modes decay by this factor per step, see docs/model.md)")
     step_control: str = param("fixed", check=Choice(("fixed", "adaptive")),
-                              doc="fixed: every step dt (halved where Newton fails); adaptive: steps from a local error estimate, dt the first, at most the output interval (output.every x dt)")
+                              doc="fixed: every step dt (halved where Newton fails); adaptive: steps from a local error estimate, dt the first, ending at the drives' breakpoints, the outputs (every output.every x dt) interpolated inside them")
     tolerance: float = param(1e-6, unit="1", check=POSITIVE,
                              doc="adaptive steps: local error per step, relative to the mirror's size for positions and to 1 for slopes (RMS over the coordinates)")
     linear_solver: str = param("auto", check=Choice(LINEAR_SOLVERS),
@@ -399,6 +399,16 @@ def load_scenario(path) -> Scenario:
 def format_schema(markdown: bool = False) -> str:
     """The ``petalsim schema`` listing (plain text, or a Markdown table)."""
     return _format(Scenario, "petalsim scenario schema", markdown)
+
+
+def servo_breakpoints(servo: Servo, fold_angle: float) -> tuple[float, ...]:
+    """Times [s] after the drive starts where :func:`servo_motion` is not smooth: the start,
+    the end of the motion and, for a table, its knots (a PCHIP's second derivative jumps there)."""
+    if servo.law == "cycloidal":
+        return (0.0, float(servo.duration))
+    if servo.law == "constant-rate":
+        return (0.0, float(fold_angle / servo.rate))
+    return (0.0,) + tuple(float(t) for t, _ in servo.table)
 
 
 def servo_motion(servo: Servo, fold_angle: float, t: float) -> tuple[float, float, float]:

@@ -408,6 +408,13 @@ class Assembly:
         e[self.inactive_rows()] = 0.0
         return float(e.max())
 
+    def breakpoints(self) -> np.ndarray:
+        """Sorted times [s] where a drive or a spring's release is not smooth (servo laws'
+        starts, ends and knots; releases and the ends of their ramps)."""
+        times = [b for c in self.angle_cons for b in getattr(c, "breakpoints", ())]
+        times += [b for f in self.forces for b in getattr(f, "breakpoints", ())]
+        return np.unique(np.asarray(times, dtype=float))
+
     def event_fraction(self, q):
         """Smallest fraction of the last step at which a latch target was crossed, or None."""
         fr = [f.crossing_fraction(q[f.gdofs]) for f in self.latches]
@@ -484,6 +491,15 @@ class Assembly:
             P, L = P + Pb, L + Lb
         return P, L
 
+    def linear_momentum(self, q, v):
+        """Total linear momentum [kg m/s] (the first of :meth:`momenta`, without the angular)."""
+        P = self.group.momenta(q, v)[0] if self.group is not None else np.zeros(3)
+        for sh in self.shells:
+            P = P + sh.body.linear_momentum(v[sh.sl])
+        for b in self.modal:
+            P = P + b.momenta(q[b.gdofs], v[b.gdofs])[0]
+        return P
+
     def center_of_mass(self, q):
         mt, mx = 0.0, np.zeros(3)
         if self.group is not None:
@@ -499,9 +515,45 @@ class Assembly:
             mx += mx_b
         return mx / mt if mt > 0 else mx
 
+    def _mechanics(self, q, v, t):
+        """``(T, V, P, L, center of mass)`` in one pass: each shell's ``M v`` once, its strain
+        energy on the thread pool (the shells are disjoint; the kernel releases the GIL)."""
+        U = np.zeros(len(self.shells))
+
+        def strain(i):
+            sh = self.shells[i]
+            U[i] = sh.body.element.strain_energy(q[sh.sl])
+        run_balanced(strain, [sh.body.n for sh in self.shells])
+        T, V = 0.0, float(U.sum())
+        P, L, mt, mx = np.zeros(3), np.zeros(3), 0.0, np.zeros(3)
+        if self.group is not None:
+            T += self.group.kinetic_energy(q, v)
+            V -= float(np.sum(self.group.mass[:, None] * q[self.group.ir] * self.g))
+            P, L = self.group.momenta(q, v)
+            mt += self.group.mass.sum()
+            mx += (self.group.mass[:, None] * q[self.group.ir]).sum(axis=0)
+        for sh in self.shells:
+            qs, vs = q[sh.sl], v[sh.sl]
+            Mv = sh.M @ vs
+            T += 0.5 * float(vs @ Mv)
+            V -= float(qs @ sh.fg)
+            P = P + sh.body.linear_momentum(vs)
+            L = L + sh.body.angular_momentum(qs, vs, Mv)
+            m_s, mx_s = sh.body.mass_moment(qs)
+            mt, mx = mt + m_s, mx + mx_s
+        for b in self.modal:
+            x, xd = q[b.gdofs], v[b.gdofs]
+            T += b.kinetic_energy(x, xd)
+            m_b, mx_b = b.mass_moment(x)
+            V += b.strain_energy(x) - float(self.g @ mx_b)
+            Pb, Lb = b.momenta(x, xd)
+            P, L, mt, mx = P + Pb, L + Lb, mt + m_b, mx + mx_b
+        for f in self.forces:
+            V += f.potential(q[f.gdofs], t)
+        return T, V, P, L, (mx / mt if mt > 0 else mx)
+
     def output(self, t, q, v, a, lam):
-        T, V = self.energies(q, v, t)
-        P, L = self.momenta(q, v)
+        T, V, P, L, com = self._mechanics(q, v, t)
         nj = len(self.joints)
         ang, rate, acc, tau = np.zeros(nj), np.zeros(nj), np.zeros(nj), np.zeros(nj)
         force = np.zeros((nj, 3))
@@ -528,7 +580,7 @@ class Assembly:
                 tau[jid[id(c.joint)]] -= lam[c.row0]
         _, phi = self._phi(q, t)
         return dict(kinetic_energy=T, potential_energy=V, energy=T + V, momentum_linear=P,
-                    momentum_angular=L, center_of_mass=self.center_of_mass(q), joint_angle=ang,
+                    momentum_angular=L, center_of_mass=com, joint_angle=ang,
                     joint_rate=rate, joint_accel=acc, joint_torque=tau, joint_force=force,
                     constraint_violation=self.constraint_violation(phi))
 

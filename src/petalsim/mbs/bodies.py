@@ -194,21 +194,30 @@ class ShellBody:
         return G
 
     # momenta (ANCF: M = Mhat kron I3, so the coefficient vectors c_k carry them exactly)
-    def linear_momentum(self, qd: np.ndarray) -> np.ndarray:
-        Mv = self.M @ qd
-        return Mv[self.position_dofs].sum(axis=0)
+    @property
+    def mass_rows(self) -> np.ndarray:
+        """``W (3, n)``: the sums of the constant ``M``'s position rows per component, so that
+        ``W qd`` is the linear momentum [kg m/s] and ``W q`` the first mass moment [kg m]
+        (3 dot products instead of ``M qd``; built once)."""
+        W = getattr(self, "_mass_rows", None)
+        if W is None:
+            pos = np.asarray(self.position_dofs)
+            W = np.stack([np.asarray(self.M[pos[:, k]].sum(axis=0)).ravel() for k in range(3)])
+            self._mass_rows = W
+        return W
 
-    def angular_momentum(self, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
-        Mv = (self.M @ qd).reshape(-1, 3)
+    def linear_momentum(self, qd: np.ndarray) -> np.ndarray:
+        return self.mass_rows @ qd
+
+    def angular_momentum(self, q: np.ndarray, qd: np.ndarray, Mv: np.ndarray | None = None) -> np.ndarray:
+        """About the origin [kg m^2/s]; ``Mv`` = ``M qd`` if already computed."""
+        Mv = (self.M @ qd if Mv is None else Mv).reshape(-1, 3)
         return cross(q.reshape(-1, 3), Mv).sum(axis=0)
 
     def mass_moment(self, q: np.ndarray) -> tuple[float, np.ndarray]:
-        """Total mass and first mass moment ``sum m x`` (from ``M`` and the position blocks)."""
-        ones = np.zeros(self.n)
-        ones[self.position_dofs[:, 0]] = 1.0
-        Mq = self.M @ q
-        Mo = self.M @ ones
-        return float(ones @ Mo), Mq[self.position_dofs].sum(axis=0)
+        """Total mass [kg] and first mass moment ``sum m x`` [kg m] (from ``M``'s position rows)."""
+        W = self.mass_rows
+        return float(W[0, np.asarray(self.position_dofs)[:, 0]].sum()), W @ q
 
 
 class RigidGroup:

@@ -231,9 +231,11 @@ class AngleConstraint(DenseConstraint):
     kind = "servo"
 
     def __init__(self, name, joint, angle_fn, rate_fn=None, accel_fn=None, active=True,
-                 can_deactivate=False):
+                 can_deactivate=False, breakpoints=()):
         super().__init__(name)
         self.joint = joint
+        #: times [s] where the prescribed angle is not smooth (error-controlled steps end there)
+        self.breakpoints = tuple(float(b) for b in breakpoints)
         self.angle_fn, self.rate_fn, self.accel_fn = angle_fn, rate_fn, accel_fn
         self.m = 1
         self.gdofs = joint.gdofs

@@ -93,6 +93,13 @@ class TorsionalSpringDamper(ForceElement):
                                         active=True, can_deactivate=True)
         self._side = None
 
+    @property
+    def breakpoints(self) -> tuple:
+        """Times [s] where the torque is not smooth: the release and the end of its ramp."""
+        if self.start_time <= 0.0 and self.release_time <= 0.0:
+            return ()
+        return (self.start_time, self.start_time + self.release_time)
+
     def prepare(self):
         if self.lock is not None:
             self.lock.active = False

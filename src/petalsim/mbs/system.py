@@ -283,12 +283,15 @@ class System:
         self._points.append(P)
         return h
 
-    def add_servo(self, joint, angle_fn, rate_fn=None, accel_fn=None, name=None) -> ConstraintHandle:
+    def add_servo(self, joint, angle_fn, rate_fn=None, accel_fn=None, name=None,
+                  breakpoints=()) -> ConstraintHandle:
         """Prescribe the joint angle ``theta(t) = angle_fn(t)`` [rad].
 
         The drive torque is the constraint's multiplier (reported in ``out.joint_torque``).
         ``rate_fn`` and ``accel_fn`` (derivatives of ``angle_fn``) are used for consistent
-        initial conditions; central differences of ``angle_fn`` otherwise.
+        initial conditions; central differences of ``angle_fn`` otherwise. ``breakpoints``
+        [s]: times where the law is not smooth (its start, its end, a table's knots), at which
+        error-controlled steps end instead of stepping across.
         """
         j = self._joint(joint)
         _callable("angle_fn", angle_fn)
@@ -296,7 +299,11 @@ class System:
             _callable("rate_fn", rate_fn)
         if accel_fn is not None:
             _callable("accel_fn", accel_fn)
-        c = AngleConstraint(self._name(name, f"{j.name}.servo", []), j, angle_fn, rate_fn, accel_fn)
+        bp = np.atleast_1d(np.asarray(breakpoints, dtype=float)) if np.size(breakpoints) else np.zeros(0)
+        if bp.ndim != 1 or not np.all(np.isfinite(bp)) or np.any(bp < 0):
+            raise InputError(f"breakpoints: must be times >= 0 [s], got {breakpoints!r}")
+        c = AngleConstraint(self._name(name, f"{j.name}.servo", []), j, angle_fn, rate_fn, accel_fn,
+                            breakpoints=bp)
         return self._add_constraint(c, "servo")
 
     def add_torsional_spring_damper(self, joint, stiffness, damping=0.0, target_angle=0.0, latch=False,

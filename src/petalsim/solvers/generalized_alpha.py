@@ -92,6 +92,7 @@ lines); the settings and records live in :mod:`petalsim.solvers.options` and
 """
 from __future__ import annotations
 
+import dataclasses
 import logging
 import math
 import time
@@ -229,7 +230,7 @@ class Integrator:
         forces and constraints are translation invariant), which co-rotated factors satisfy
         only approximately; a translation leaves the constraints and elastic forces unchanged."""
         T, mass = self._translations
-        P = self.p.momenta(q, dq)[0]
+        P = self.p.linear_momentum(q, dq) if hasattr(self.p, "linear_momentum") else self.p.momenta(q, dq)[0]
         for k in range(3):
             dq[T[k]] += (-c * r[T[k]].sum() - P[k]) / mass[k]
 
@@ -624,67 +625,114 @@ class Integrator:
 
     def _error(self, st, new, h) -> float:
         """Local error estimate of a step, in units of the tolerance: the Newmark family's
-        ``h^2 |beta - 1/6| (q''_{n+1} - q''_n)`` (Zienkiewicz & Xie 1991), RMS over the
-        coordinates weighted by ``tol * coordinate_scale``."""
+        leading term ``h^3 |beta - 1/6| q^(3)`` (Zienkiewicz & Xie 1991 estimate it by
+        ``h^2 (q''_{n+1} - q''_n)``), with ``q^(3)`` from the accelerations two steps apart,
+        ``(q''_{n+1} - q''_{n-1}) / (h_n + h_{n-1})``, RMS over the coordinates weighted by
+        ``tol * coordinate_scale``.
+
+        Why two steps: the index-3 scheme leaves a decaying alternation in the accelerations (the
+        multipliers' transient, unresolved high modes: what ``rho_inf`` damps, and a change of
+        step size excites), which cancels there; in a one-step difference it made the estimate
+        jump by 3x from step to step, and the step size cycle through rejections (a rigid
+        pendulum: 2.4x the steps; a stiff spring-damper: steps at half the size). The alternation
+        it no longer sees is what ``rho_inf`` is for: on thin ANCF shells at ``rho_inf`` = 0.9 it
+        decays so slowly that the predictor's first increment diverges at the longer steps (the
+        all-petals deployment: Newton failures at every other step, 2.6x the wall time of
+        ``rho_inf`` = 0.7). Counting an ANCF shell's slopes as the displacements they cause
+        over an element (smaller by the element size over the model length) failed the same way."""
         b = self.scheme.coefficients[3]
-        e = (h * h * abs(b - 1.0 / 6.0)) * (new.acc - st.acc) * self._inv_tol
+        if st.prev is None:
+            jerk = (new.acc - st.acc) / h
+        else:
+            jerk = (new.acc - st.prev[1]) / (h + st.prev[0])
+        e = (h ** 3 * abs(b - 1.0 / 6.0)) * jerk * self._inv_tol
         return float(np.sqrt(np.mean(e * e))) if e.size else 0.0
 
     def _loop_adaptive(self, buf, st, t_end, dt, output_every):
-        """Error-controlled steps: each output interval ``H = output_every dt`` is split into
-        equal steps (so the step, and with it the LU factors, changes only between intervals);
-        a step whose error estimate exceeds the tolerance is retaken smaller."""
+        """Error-controlled steps with dense output. A step's size follows the error estimate
+        (up to ``StepControl.h_max``) and stays the same from step to step unless the estimate
+        asks otherwise (a new size costs a factorization); steps end at ``t_end`` and at the
+        problem's breakpoints (where a drive law is not smooth), the last two before one of
+        equal size. The outputs every ``H = output_every dt`` are interpolated in the step that
+        contains them (:func:`interpolate_state`); a step whose error estimate exceeds the
+        tolerance is retaken smaller."""
         ctl = self.control
         self._inv_tol = 1.0 / (ctl.tol * self.scale)           # the error's weights (see _error)
         H = dt * output_every
-        h_max = min(H, ctl.h_max) if ctl.h_max is not None else H
+        h_max = ctl.h_max if ctl.h_max is not None else math.inf
         h_min = dt / 2.0 ** self.newton.max_step_cuts
-        h_want, cuts = dt, 0
+        eps = 1e-9 * dt
+        bp = getattr(self.p, "breakpoints", None)
+        stops = [float(b) for b in (bp() if bp is not None else ()) if eps < b < t_end - eps] + [t_end]
         n_out = int(math.ceil(t_end / H - 1e-9)) if t_end > 0 else 0
-        for k in range(n_out):
-            t_target = min((k + 1) * H, t_end)
-            while t_target - st.t > 1e-12 * dt:
-                left = t_target - st.t
-                h = left / max(1, math.ceil(left / min(h_want, h_max) - 1e-9))
-                res = self._try(st, h)
-                if res[0] == "failed":
-                    cuts += 1
-                    h_want = 0.5 * h
-                    log.info("t=%g: step h=%g failed (%s); cutting to %g", st.t, h, res[2], h_want)
-                    if h_want < h_min:
-                        return self._gave_up(buf, st, res[1], res[2], cuts)
-                    continue
+        k_out = 1
+        h_want, cuts, held, recent = min(dt, h_max), 0, 0, []
+        while t_end - st.t > 1e-12 * dt:
+            while stops[0] <= st.t + eps:
+                stops.pop(0)
+            left = stops[0] - st.t
+            h = min(h_want, h_max)
+            if h >= left - eps:
+                h = left
+            elif 2.0 * h > left:            # two equal steps to the stop, not a step and a sliver
+                h = 0.5 * left
+            res = self._try(st, h)
+            if res[0] == "failed":
+                cuts += 1
+                h_want = 0.5 * h
+                held = 4
+                log.info("t=%g: step h=%g failed (%s); cutting to %g", st.t, h, res[2], h_want)
+                if h_want < h_min:
+                    return self._gave_up(buf, st, res[1], res[2], cuts)
+                continue
+            if res[0] == "event":
+                # a latch inside the step: take steps ending at the crossing (secant)
+                h_ev = max(res[1], 1e-3) * h
+                for _ in range(20):
+                    res = self._try(st, h_ev)
+                    if res[0] != "event":
+                        break
+                    h_ev = max(res[1], 1e-3) * h_ev
                 if res[0] == "event":
-                    # a latch inside the step: take steps ending at the crossing (secant)
-                    h_ev = max(res[1], 1e-3) * h
-                    for _ in range(20):
-                        res = self._try(st, h_ev)
-                        if res[0] != "event":
-                            break
-                        h_ev = max(res[1], 1e-3) * h_ev
-                    if res[0] == "event":
-                        res = ("ok", *res[2:])
-                    if res[0] == "failed":
-                        h_want = 0.5 * h
-                        continue
-                    h = h_ev
-                new = res[1]
-                err = self._error(st, new, h)
-                if err > 1.0 and h > h_min:
-                    self.stats["n_rejected_error"] += 1
-                    h_want = h * max(0.2, 0.9 * err ** (-1.0 / 3.0))
+                    res = ("ok", *res[2:])
+                if res[0] == "failed":
+                    h_want = 0.5 * h
                     continue
-                if abs(new.t - t_target) < 1e-9 * dt:
-                    new.t = t_target
-                st, failure = self._accept(buf, new, h, *res[2:])
-                if failure is not None:
-                    return failure[0], failure[1], st
-                # grow only when the estimate leaves room for half as much again: a new step
-                # size costs a factorization
-                grow = ctl.grow if err == 0.0 else min(ctl.grow, 0.9 * err ** (-1.0 / 3.0))
-                if grow >= 1.5:
-                    h_want = min(h * grow, h_max)
-            self._record(buf, st)
+                h = h_ev
+            new = res[1]
+            err = self._error(st, new, h)
+            if err > 1.0 and h > h_min:
+                self.stats["n_rejected_error"] += 1
+                h_want = h * max(0.2, 0.9 * err ** (-1.0 / 3.0))
+                recent = []
+                continue
+            if abs(new.t - stops[0]) < eps:
+                new.t = stops[0]
+            prev = st
+            st, failure = self._accept(buf, new, h, *res[2:])
+            while k_out <= n_out:
+                t_out = min(k_out * H, t_end)
+                if t_out > new.t + eps:
+                    break
+                near_end = abs(t_out - new.t) <= eps
+                self._record(buf, dataclasses.replace(st, t=t_out) if near_end
+                             else interpolate_state(prev, new, t_out))
+                k_out += 1
+            if failure is not None:
+                return failure[0], failure[1], st
+            # grow only when the estimates of the last three steps leave room for half as much
+            # again: a new step size costs a factorization, and the estimate alternates from
+            # step to step with the scheme's decaying high-frequency response (a step shortened
+            # to reach a stop keeps the size asked for; after a Newton failure, no growth for 4
+            # steps: the size that failed would fail again)
+            recent = (recent + [err])[-3:]
+            worst = max(recent)
+            grow = ctl.grow if worst == 0.0 else min(ctl.grow, 0.9 * worst ** (-1.0 / 3.0))
+            if held > 0:
+                held -= 1
+            elif grow >= 1.5 and len(recent) == 3:
+                h_want = min(max(h_want, h * grow), h_max)
+                recent = []
         return Status.SUCCESS, Status.SUCCESS.value, st
 
     def _record(self, buf, st):
@@ -716,6 +764,22 @@ class Integrator:
         return IntegrationRecord(np.array(buf.time, dtype=float), arr(buf.q, self.n),
                                  arr(buf.v, self.n), arr(buf.acc, self.n), arr(buf.lam, self.m),
                                  outputs, steps, dict(self.stats), status, message, st)
+
+
+def interpolate_state(a: State, b: State, t: float) -> State:
+    """The state at ``t`` inside the step from ``a`` to ``b``: cubic Hermite interpolation of
+    ``q`` from ``q, q'`` at both ends and of ``q'`` from ``q', q''`` (both exact for cubics, local
+    error ``h^4 / 384`` times the fourth derivative, below the scheme's ``O(h^3)`` per step), ``q''``,
+    the scheme's ``a`` and the multipliers linear. The interpolant meets the constraints to the
+    same order (the outputs it feeds are not projected)."""
+    h = b.t - a.t
+    s = (t - a.t) / h
+    h00, h10 = (1.0 + 2.0 * s) * (1.0 - s) ** 2, s * (1.0 - s) ** 2
+    h01, h11 = s * s * (3.0 - 2.0 * s), s * s * (s - 1.0)
+    q = h00 * a.q + (h10 * h) * a.v + h01 * b.q + (h11 * h) * b.v
+    v = h00 * a.v + (h10 * h) * a.acc + h01 * b.v + (h11 * h) * b.acc
+    return State(float(t), q, v, (1.0 - s) * a.acc + s * b.acc, (1.0 - s) * a.a + s * b.a,
+                 (1.0 - s) * a.lam + s * b.lam)
 
 
 def integrate(problem: Problem, t_end: float, dt: float, rho_inf: float = 0.9, output_every: int = 1,
