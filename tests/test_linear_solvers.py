@@ -83,7 +83,8 @@ def test_telescope_by_pardiso_matches_superlu_and_one_thread():
     peak = np.abs(ref).max(axis=0)
     assert peak[0] > 1e-3                                    # the petal moved
     for other in (history(sc, None, "pardiso"), history(sc, 1, "pardiso")):
-        assert np.all(np.abs(other - ref).max(axis=0) <= 1e-10 * np.maximum(peak, 1e-12))
+        # (columns that stay at round-off, ~4e-16, are compared to 1e-10 of 1e-5)
+        assert np.all(np.abs(other - ref).max(axis=0) <= 1e-10 * np.maximum(peak, 1e-5))
 
 
 def test_linear_solver_names_are_checked(monkeypatch):
@@ -159,3 +160,36 @@ def test_pardiso_factors_with_perturbed_pivots_must_be_nearly_exact(monkeypatch)
     assert isinstance(linalg.factorize(A, "pardiso"), Perturbed)              # exact: kept
     Perturbed.error = 1e-6
     assert isinstance(linalg.factorize(A, "pardiso"), linalg.Factorization)   # SuperLU
+
+
+@needs_pardiso
+def test_pardiso_factors_that_fail_their_check_are_redone_by_minimum_degree_then_superlu(monkeypatch):
+    """Every PARDISO factorization is checked on a random right-hand side; factors that fail it
+    (METIS ordering with static pivoting was wrong by 70% on the telescope's first Newton
+    matrices) are redone with minimum-degree ordering, then by SuperLU, and the next
+    factorization tries METIS again. The solves agree with a dense solve to 1e-12."""
+    rng = np.random.default_rng(4)
+    A = sp.random(60, 60, density=0.1, random_state=5) + sp.diags(rng.uniform(1, 2, 60))
+    A = sp.csr_matrix(A)
+    b = rng.standard_normal(60)
+    x_ref = np.linalg.solve(A.toarray(), b)
+    real = linalg._accurate
+    failing = {"metis"}
+
+    def check(M, solve, tol):
+        fac = getattr(solve, "__self__", None)
+        if getattr(fac, "ordering", None) in failing:
+            return False
+        return real(M, solve, tol)
+
+    monkeypatch.setattr(linalg, "_accurate", check)
+    fac = linalg.factorize(A, "pardiso")
+    assert isinstance(fac, pardiso.PardisoFactorization) and fac.ordering == "amd"
+    np.testing.assert_allclose(fac.solve(b), x_ref, rtol=0, atol=1e-12 * np.abs(x_ref).max())
+    failing.clear()                           # METIS is tried again after a fallback
+    again = linalg.factorize(A, "pardiso", previous=fac)
+    assert again is not fac and again.ordering == "metis"
+    failing.update({"metis", "amd"})
+    fac = linalg.factorize(A, "pardiso", previous=again)
+    assert isinstance(fac, linalg.Factorization)
+    np.testing.assert_allclose(fac.solve(b), x_ref, rtol=0, atol=1e-12 * np.abs(x_ref).max())

@@ -358,15 +358,21 @@ def strain_energy_kernel(qc, ecoef, S, wdA, Tm, Aref, Bref, P, abd):  # pragma: 
     nrm = np.empty((nq, 3))
     e6 = np.empty(6)
     b = np.empty(3)
+    xe = np.empty((12, 3))
     U = 0.0
     for e in range(n_el):
+        for k in range(12):                 # the element's coefficients, gathered once
+            for c in range(3):
+                xe[k, c] = qc[ecoef[e, k], c]
         for q in range(nq):
             for d in range(5):
-                for c in range(3):
-                    s = 0.0
-                    for k in range(12):
-                        s += S[e, q, d, k] * qc[ecoef[e, k], c]
-                    g[q, d, c] = s
+                s0 = s1 = s2 = 0.0
+                for k in range(12):
+                    w = S[e, q, d, k]
+                    s0 += w * xe[k, 0]
+                    s1 += w * xe[k, 1]
+                    s2 += w * xe[k, 2]
+                g[q, d, 0], g[q, d, 1], g[q, d, 2] = s0, s1, s2
             r1, r2 = g[q, 0], g[q, 1]
             a0 = r1[1] * r2[2] - r1[2] * r2[1]
             a1 = r1[2] * r2[0] - r1[0] * r2[2]

@@ -57,25 +57,34 @@ def factorize(A: sp.spmatrix, solver: str = "superlu", previous=None, reproducib
     """Factors of ``A`` by ``solver`` (a resolved name, see :func:`resolve_linear_solver`).
     ``previous``: factors this call may overwrite (PARDISO then keeps their symbolic analysis
     when the pattern is the same). ``reproducible``: bit-identical repeated solves (SuperLU
-    always; PARDISO at twice the solve cost). A PARDISO factorization of a new pattern, or one
-    with perturbed pivots, that fails the residual check of :class:`Factorization` falls back to
-    SuperLU."""
+    always; PARDISO at twice the solve cost).
+
+    PARDISO's factors are checked on a random right-hand side every time (a solve and two
+    products, ~10% of a refactorization): with METIS ordering and static pivoting its solution of
+    the telescope's first Newton matrices (steps of 0.2-0.7 ms at t = 0) was wrong by 70%,
+    with no pivot reported perturbed. Factors that fail are redone with PARDISO's minimum-degree
+    ordering (accurate there, to 5e-16, at 2/3 the cost of METIS's analysis, but 1.5-4x slower
+    solves, so the next factorization tries METIS again), then by SuperLU (7x the cost)."""
     if solver == "pardiso":
         from .pardiso import PardisoFactorization
-        if isinstance(previous, PardisoFactorization) and previous.reproducible == reproducible:
+        if (isinstance(previous, PardisoFactorization) and previous.reproducible == reproducible
+                and previous.ordering == "metis"):
             fac = previous.refactor(A)
         else:
             fac = PardisoFactorization(A, reproducible)
-        # checked on a new pattern and whenever PARDISO had to perturb pivots; a refactorization
-        # of a checked pattern without perturbations is the same elimination with new values.
-        # Perturbed pivots leave residuals up to ~1e-4 that slow Newton to a crawl (step cuts on
-        # a coarse telescope): such factors must be nearly exact or SuperLU takes over.
-        if fac.perturbed_pivots == 0:
-            if fac.refactorizations > 0 or _accurate(A, fac.solve, Factorization.check_tol):
-                return fac
-        elif _accurate(A, fac.solve, PERTURBED_CHECK_TOL):
+        if _accurate(A, fac.solve, _tolerance(fac)):
+            return fac
+        fac = PardisoFactorization(A, reproducible, ordering="amd")
+        if _accurate(A, fac.solve, _tolerance(fac)):
             return fac
     return Factorization(A)
+
+
+def _tolerance(fac) -> float:
+    """Residual a factorization must meet: perturbed pivots leave residuals up to ~1e-4 that slow
+    Newton to a crawl (step cuts on a coarse telescope), so such factors (refined by each solve,
+    see :mod:`petalsim.solvers.pardiso`) must be nearly exact."""
+    return PERTURBED_CHECK_TOL if fac.perturbed_pivots else Factorization.check_tol
 
 
 def _accurate(A, solve, tol) -> bool:

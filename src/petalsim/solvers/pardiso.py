@@ -55,12 +55,16 @@ def _library():
     return _lib
 
 
+#: iterative refinement steps of a solve with factors whose pivots PARDISO had to perturb
+REFINE_STEPS = 10
+
+
 def _iparm(reproducible: bool, n_threads: int) -> np.ndarray:
     """PARDISO's integer settings (0-based here, 1-based in Intel's manual)."""
     ip = np.zeros(64, dtype=np.int32)
     ip[0] = 1      # settings given here, not the defaults
     ip[1] = 2      # METIS nested-dissection ordering
-    ip[7] = 0      # no iterative refinement unless pivots were perturbed (Newton refines)
+    ip[7] = 0      # no iterative refinement unless pivots were perturbed (Newton refines; see refactor)
     ip[9] = 13     # pivot perturbation 1e-13
     ip[10] = 1     # scaling ...
     ip[12] = 1     # ... and maximum weighted matching (saddle-point matrices)
@@ -88,13 +92,16 @@ class PardisoFactorization:
 
     settings = {"solver": "pardiso"}
 
-    def __init__(self, A: sp.spmatrix, reproducible: bool = False):
+    def __init__(self, A: sp.spmatrix, reproducible: bool = False, ordering: str = "metis"):
         self._pt = None
         fn, set_threads, pt_type = _library()
         self._fn, self._set_threads = fn, set_threads
         self._pt_ctype, self._pt = pt_type[0], np.zeros(64, dtype=pt_type[1])
         self.reproducible = bool(reproducible)
+        #: "metis" (nested dissection) or "amd" (minimum degree: the fallback, see linalg.factorize)
+        self.ordering = ordering
         self._iparm = _iparm(reproducible, thread_count(A.shape[0]))
+        self._iparm[1] = {"metis": 2, "amd": 0}[ordering]
         self._analysed = False
         self._transposed = False
         self.refactorizations = 0      # numeric refactorizations since the last analysis
@@ -141,6 +148,10 @@ class PardisoFactorization:
             raise SingularMatrixError(str(exc)) from None
         self._analysed = True
         self.perturbed_pivots = int(self._iparm[13])
+        # perturbed pivots: refine every solve (up to REFINE_STEPS, stopping at round-off); the
+        # two automatic steps left residuals of 1e-3 on the telescope's first Newton matrix
+        # (one pivot of a bracket's bond), 10 reach 5e-16 (a rank-one error refines away fast)
+        self._iparm[7] = REFINE_STEPS if self.perturbed_pivots else 0
         return self
 
     def _constant_args(self):
