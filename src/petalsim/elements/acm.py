@@ -49,8 +49,12 @@ def monomials(p: np.ndarray, dx: int = 0, dy: int = 0) -> np.ndarray:
     for _ in range(dy):
         cy = cy * ey
         ey = ey - 1
-    xe = np.where(ex >= 0, x ** np.maximum(ex, 0), 0.0)
-    ye = np.where(ey >= 0, y ** np.maximum(ey, 0), 0.0)
+    # powers 0..3 by products and a gather (a float power over the (n_el, n, 12) arrays cost
+    # 0.2 s of a telescope's set-up)
+    xp = np.concatenate([np.ones_like(x), x, x * x, x * x * x], axis=-1)
+    yp = np.concatenate([np.ones_like(y), y, y * y, y * y * y], axis=-1)
+    xe = np.where(ex >= 0, xp[..., np.maximum(ex, 0)], 0.0)
+    ye = np.where(ey >= 0, yp[..., np.maximum(ey, 0)], 0.0)
     return cx * cy * xe * ye
 
 

@@ -105,12 +105,14 @@ def paraboloid_deviation(y: np.ndarray, focal_length: float) -> np.ndarray:
 
 def weighted_rms(d: np.ndarray, w: np.ndarray, xy: np.ndarray | None = None) -> float:
     """Area-weighted RMS of ``d (n,)``; with plan coordinates ``xy (n, 2)`` after removing the
-    weighted least-squares piston + tip + tilt ``a + b x + c y``."""
+    weighted least-squares piston + tip + tilt ``a + b x + c y`` (its 3 x 3 normal equations, in
+    coordinates about the weighted centroid, where they are well conditioned)."""
     if xy is not None:
-        G = np.column_stack([np.ones(len(d)), xy])
-        sw = np.sqrt(w)
-        coef = np.linalg.lstsq(G * sw[:, None], d * sw, rcond=None)[0]
-        d = d - G @ coef
+        wsum = w.sum()
+        xc = xy - (w @ xy) / wsum
+        d = d - (w @ d) / wsum
+        G = (xc * w[:, None]).T
+        d = d - xc @ np.linalg.solve(G @ xc, G @ d)
     return float(np.sqrt(np.sum(w * d * d) / np.sum(w)))
 
 

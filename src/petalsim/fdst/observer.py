@@ -60,6 +60,9 @@ class FdstObserver:
                             for k in range(8)]
         self.rim = [mesh.node_sets["rim"] for mesh in self.meshes[1:]]
         self.mass_h = [el.scalar_mass_matrix for el in els]
+        # the sums of each scalar mass matrix's position-coefficient rows: (Mh A)[0::3].sum(0) as
+        # one product with A
+        self._position_row_sums = [np.asarray(Mh[0::3].sum(axis=0)).ravel() for Mh in self.mass_h]
         self.initial = None
         self.optics_spec = model.scenario.optics
         self._optics = None
@@ -212,7 +215,7 @@ class FdstObserver:
                 total += self.modal[i][0].residual(q[g], v[g], acc[g])[:3]
                 continue
             A = acc[self.slices[i]].reshape(-1, 3)
-            total += (Mh @ A)[0::3].sum(axis=0)     # position-coefficient rows (partition of unity)
+            total += self._position_row_sums[i] @ A   # position-coefficient rows (partition of unity)
         for sl, m in self.all_brackets:
             total += m * acc[sl][:3]
         return total
