@@ -289,7 +289,7 @@ def test_fast_variant_sets_every_sub_mirror_hybrid_and_adaptive_steps(tmp_path):
     sc = ps.fast(base)
     assert sc.center.method == "hcm" and all(getattr(sc.petals, n).method == "hcm" for n in
                                               ("A1", "A2", "A3", "A4", "A5", "A6", "A7", "A8"))
-    assert sc.simulation.step_control == "adaptive" and sc.simulation.tolerance == 1e-5
+    assert sc.simulation.step_control == "adaptive" and sc.simulation.tolerance == 2e-6
     assert sc.simulation.dt == base.simulation.dt
     assert ps.fast(sc) == sc
     path = tmp_path / "fast.toml"
