@@ -472,8 +472,9 @@ class System:
         check_redundancy
             Check the constraint Jacobian for dependent equations first (small systems).
         step_control
-            :class:`petalsim.solvers.StepControl`: error-controlled steps (``dt`` the first, at
-            most the output interval ``output_every * dt``); None: fixed steps ``dt``.
+            :class:`petalsim.solvers.StepControl`: error-controlled steps (``dt`` the first; the
+            outputs every ``output_every * dt`` interpolated inside longer steps; steps end at the
+            servos' and springs' breakpoints); None: fixed steps ``dt``.
 
         Returns
         -------

@@ -84,8 +84,9 @@ class StepControl:
 
     tol : local error tolerance per step, relative to the coordinate scales (position
         coordinates: the model length [m]; dimensionless ones: 1), RMS over the coordinates.
-    h_max : the largest step [s]; ``None``: the output interval.
-    grow : the largest growth factor of the step from one output interval to the next.
+    h_max : the largest step [s]; ``None``: no limit but the error estimate (steps may be longer
+        than the output interval: the outputs are interpolated inside them).
+    grow : the largest growth factor of the step at a change of its size.
     """
 
     tol: float = 1e-6
