@@ -85,14 +85,21 @@ def surface_rms(X: np.ndarray, N: np.ndarray, x: np.ndarray, w: np.ndarray | Non
 
 def surface_rms_many(items) -> np.ndarray:
     """:func:`surface_rms` of several surfaces ``items = [(X, N, x, w), ...]`` (``(n_i, 3)``
-    points, normals, current points and ``(n_i,)`` weights each), the rigid fits' SVDs in one
-    batched call (the output path evaluates the nine sub-mirrors at every frame)."""
-    R, t = rigid_fits([(X, x, w) for X, _, x, w in items])
-    out = np.empty(len(items))
-    for k, (X, N, x, w) in enumerate(items):
-        dev = np.einsum("ij,ij->i", (x - t[k]) @ R[k] - X, N)
-        out[k] = np.sqrt(np.sum(w * dev ** 2) / np.sum(w))
-    return out
+    points, normals, current points and ``(n_i,)`` weights each)."""
+    X, N, x, w = (np.concatenate([np.asarray(it[k], dtype=float) for it in items]) for k in range(4))
+    start = np.cumsum([0] + [len(it[0]) for it in items]).astype(np.int64)
+    return surface_rms_stacked(X, N, x, w, start)
+
+
+def surface_rms_stacked(X, N, x, w, start) -> np.ndarray:
+    """:func:`surface_rms` of the surfaces stacked in ``X, N, x (n, 3)``, ``w (n,)``, surface
+    ``k`` the rows ``start[k]:start[k + 1]``: one compiled pass per surface (weighted centroids,
+    the Kabsch cross-covariance, its 3 x 3 SVD, the deviations), as the output path evaluates the
+    nine sub-mirrors at every frame (0.55 ms in NumPy for the telescope's 9216 points)."""
+    from ._metrics_numba import surface_rms_kernel
+    return surface_rms_kernel(np.ascontiguousarray(X, dtype=float), np.ascontiguousarray(N, dtype=float),
+                              np.ascontiguousarray(x, dtype=float), np.ascontiguousarray(w, dtype=float),
+                              np.asarray(start, dtype=np.int64))
 
 
 def paraboloid_deviation(y: np.ndarray, focal_length: float) -> np.ndarray:

@@ -59,6 +59,7 @@ class FdstObserver:
         self.petal_axes0 = [geo.fold_transform(k, bool(model.forward[k]), model.fold_angles[k])[0][:, 2]
                             for k in range(8)]
         self.rim = [mesh.node_sets["rim"] for mesh in self.meshes[1:]]
+        self._rule_stack = None
         self.mass_h = [el.scalar_mass_matrix for el in els]
         # the sums of each scalar mass matrix's position-coefficient rows: (Mh A)[0::3].sum(0) as
         # one product with A
@@ -182,15 +183,23 @@ class FdstObserver:
     def surface_figures(self, q, angles, t_hub, R_hub) -> dict:
         """Per sub-mirror and whole-aperture surface RMS (area integrals at quadrature points)."""
         pts = [rule.positions(self.coords(q, i)) for i, rule in enumerate(self.rules)]
-        rms = mt.surface_rms_many([(rule.points.reshape(-1, 3), rule.normals.reshape(-1, 3), x,
-                                    rule.weights.ravel()) for rule, x in zip(self.rules, pts)])
+        stack = self._rule_stack
+        if stack is None:          # the sub-mirrors' reference points, normals, weights, stacked
+            stack = self._rule_stack = (
+                np.vstack([r.points.reshape(-1, 3) for r in self.rules]),
+                np.vstack([r.normals.reshape(-1, 3) for r in self.rules]),
+                np.concatenate([r.weights.ravel() for r in self.rules]),
+                np.cumsum([0] + [r.weights.size for r in self.rules]).astype(np.int64))
+        X, N, w_all, start = stack
+        x_all = np.vstack(pts)
+        rms = mt.surface_rms_stacked(X, N, x_all, w_all, start)
         deployed = np.abs(angles) <= mt.DEPLOYED_TOLERANCE
         total = total_ptt = np.nan
         optics = ApertureOptics.undeployed(self.optics_spec.n_zernike)
         self.aperture_points = None
         if deployed.all() and not any(self.m.geometry.flat_petals):   # a flat plate is no mirror
-            y = (np.vstack(pts) - t_hub) @ R_hub              # back into the ideal mirror's frame
-            w = np.concatenate([rule.weights.ravel() for rule in self.rules])
+            y = (x_all - t_hub) @ R_hub                       # back into the ideal mirror's frame
+            w = w_all
             d = mt.paraboloid_deviation(y, self.focal_length)
             total, total_ptt = mt.weighted_rms(d, w), mt.weighted_rms(d, w, y[:, :2])
             if self.optics_spec.enabled:

@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import numpy as np
 import scipy.linalg as sla
+import scipy.sparse as sp
 
 from ..errors import InputError
 from .bodies import RigidGroup
@@ -32,7 +33,7 @@ from .constraints import AngleConstraint, Attachment, Normalization, _attachment
 from .forces import TorsionalSpringDamper
 from .joints import Revolute, RevoluteBatch
 from .pattern import SparsePattern
-from .rotation import rigid_fits, rotate_hessian_tensor
+from .rotation import cross, rigid_fits, rotate_hessian_tensor
 from .shell_group import ShellBlock, ShellGroup
 from ..threads import run_balanced
 
@@ -532,15 +533,15 @@ class Assembly:
             P, L = self.group.momenta(q, v)
             mt += self.group.mass.sum()
             mx += (self.group.mass[:, None] * q[self.group.ir]).sum(axis=0)
-        for sh in self.shells:
-            qs, vs = q[sh.sl], v[sh.sl]
-            Mv = sh.M @ vs
+        if self.shells:            # all ANCF shells at once (their M, gravity and mass rows stacked)
+            idx, M, fg, W, m_s = self._shell_stack()
+            qs, vs = q[idx], v[idx]
+            Mv = M @ vs
             T += 0.5 * float(vs @ Mv)
-            V -= float(qs @ sh.fg)
-            P = P + sh.body.linear_momentum(vs)
-            L = L + sh.body.angular_momentum(qs, vs, Mv)
-            m_s, mx_s = sh.body.mass_moment(qs)
-            mt, mx = mt + m_s, mx + mx_s
+            V -= float(qs @ fg)
+            P = P + W @ vs
+            L = L + cross(qs.reshape(-1, 3), Mv.reshape(-1, 3)).sum(axis=0)
+            mt, mx = mt + m_s, mx + W @ qs
         for b in self.modal:
             x, xd = q[b.gdofs], v[b.gdofs]
             T += b.kinetic_energy(x, xd)
@@ -551,6 +552,18 @@ class Assembly:
         for f in self.forces:
             V += f.potential(q[f.gdofs], t)
         return T, V, P, L, (mx / mt if mt > 0 else mx)
+
+    def _shell_stack(self):
+        """The ANCF shells' coordinates ``idx``, block-diagonal mass matrix, gravity forces, mass
+        rows (:attr:`ShellBody.mass_rows`) and total mass, built once for the outputs."""
+        st = getattr(self, "_stack", None)
+        if st is None:
+            idx = np.concatenate([np.arange(sh.sl.start, sh.sl.stop) for sh in self.shells])
+            M = sp.block_diag([sh.M for sh in self.shells], format="csr")
+            W = np.hstack([sh.body.mass_rows for sh in self.shells])
+            mass = sum(sh.body.mass_moment(np.zeros(sh.body.n))[0] for sh in self.shells)
+            st = self._stack = (idx, M, np.concatenate([sh.fg for sh in self.shells]), W, mass)
+        return st
 
     def output(self, t, q, v, a, lam):
         T, V, P, L, com = self._mechanics(q, v, t)
