@@ -193,3 +193,18 @@ def test_pardiso_factors_that_fail_their_check_are_redone_by_minimum_degree_then
     fac = linalg.factorize(A, "pardiso", previous=again)
     assert isinstance(fac, linalg.Factorization)
     np.testing.assert_allclose(fac.solve(b), x_ref, rtol=0, atol=1e-12 * np.abs(x_ref).max())
+
+
+def test_factor_check_residual_matches_the_scipy_formula():
+    """The compiled check ``max |A x - b| / (|A| |x| + |b|)`` equals the SciPy expression (CSR
+    and CSC), and a wrong solution fails :func:`linalg._accurate` while the right one passes."""
+    from petalsim.solvers._residual_numba import relative_residual
+    rng = np.random.default_rng(7)
+    A = sp.random(200, 200, density=0.05, random_state=8) + sp.diags(rng.uniform(1, 2, 200))
+    x, b = rng.standard_normal(200), rng.standard_normal(200)
+    ref = np.max(np.abs(A @ x - b) / (abs(A) @ np.abs(x) + np.abs(b)))
+    for M in (sp.csr_matrix(A), sp.csc_matrix(A)):
+        assert relative_residual(M.indptr, M.indices, M.data, x, b, sp.isspmatrix_csc(M)) == pytest.approx(ref, rel=1e-12)
+        lu = linalg.Factorization(M)
+        assert linalg._accurate(M, lu.solve, 1e-10)
+        assert not linalg._accurate(M, lambda r: 1.01 * lu.solve(r), 1e-4)

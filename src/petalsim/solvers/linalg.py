@@ -90,12 +90,30 @@ def _tolerance(fac) -> float:
 def _accurate(A, solve, tol) -> bool:
     """Max-norm residual of ``solve`` (``b -> x`` with ``A x = b``) on a random right-hand side,
     relative to ``|A| |x| + |b|``, at most ``tol``."""
-    b = np.random.default_rng(12345).standard_normal(A.shape[0])
+    b = _check_rhs(A.shape[0])
     x = solve(b)
     if not np.all(np.isfinite(x)):
         return False
+    if sp.isspmatrix_csr(A) or sp.isspmatrix_csc(A):
+        # A x and |A| |x| in one compiled pass over the entries (every PARDISO factorization is
+        # checked: in SciPy, abs(A) and two products cost 60% of the check, 18% of a plate's
+        # refactorization)
+        from ._residual_numba import relative_residual
+        return bool(relative_residual(A.indptr, A.indices, A.data, x, b, sp.isspmatrix_csc(A)) <= tol)
     scale = abs(A) @ np.abs(x) + np.abs(b)
     return bool(np.max(np.abs(A @ x - b) / np.maximum(scale, 1e-300)) <= tol)
+
+
+_RHS: dict = {}
+
+
+def _check_rhs(n: int) -> np.ndarray:
+    """The check's random right-hand side of size ``n`` (the same every time, made once)."""
+    b = _RHS.get(n)
+    if b is None:
+        b = _RHS[n] = np.random.default_rng(12345).standard_normal(n)
+        b.flags.writeable = False
+    return b
 
 
 #: SuperLU settings tried in order: minimum degree on the pattern of ``A + A^T`` with a small
