@@ -129,6 +129,9 @@ def test_outputs_inside_long_steps_meet_the_oscillator_solution():
     ends = np.isin(np.round(out.time, 9), np.round(out.steps["time"], 9))
     err_ends = np.abs(out.joint_angle(j)[ends] - 0.1 * (1.0 - np.cos(w * out.time[ends]))).max()
     assert err < 3e-3 and err < 2.0 * err_ends, (err, err_ends)    # amplitude 0.1 rad
+    # an interpolated output reports the solver's constraint violation (its step's), not the
+    # interpolant's
+    assert np.max(out.constraint_violation) <= np.max(out.steps["constraint_violation"])
 
 
 def test_steps_end_at_breakpoints():

@@ -93,6 +93,8 @@ def run_scenario(scenario, *, on_output=None, should_stop=None, newton: NewtonOp
 
     def hook(st, info):
         outputs = problem.output(st.t, st.q, st.v, st.acc, st.lam)
+        if info.constraint_violation is not None:      # interpolated: the solver's violation
+            outputs["constraint_violation"] = info.constraint_violation
         with_surface = out.vtu_every > 0 and n_frames[0] % out.vtu_every == 0
         vals, surface = obs(st.t, st.q, st.v, st.acc, outputs, info.newton_iterations, with_surface)
         frame = Frame(float(st.t), info.step, vals, surface,

@@ -715,8 +715,10 @@ class Integrator:
                 if t_out > new.t + eps:
                     break
                 near_end = abs(t_out - new.t) <= eps
-                self._record(buf, dataclasses.replace(st, t=t_out) if near_end
-                             else interpolate_state(prev, new, t_out))
+                if near_end:
+                    self._record(buf, dataclasses.replace(st, t=t_out))
+                else:      # the solution's constraint violation: that of the step's two ends
+                    self._record(buf, interpolate_state(prev, new, t_out), interpolated=True)
                 k_out += 1
             if failure is not None:
                 return failure[0], failure[1], st
@@ -735,19 +737,29 @@ class Integrator:
                 recent = []
         return Status.SUCCESS, Status.SUCCESS.value, st
 
-    def _record(self, buf, st):
+    def _record(self, buf, st, interpolated: bool = False):
+        """Record an output state. An interpolated one (inside a step) reports as its
+        ``constraint_violation`` the solver's, the larger of the step's two ends (the
+        interpolant's own, ~1e-8 m on the telescope, says nothing about the solution)."""
+        phi_step = None
+        if interpolated and buf.st_phi:
+            phi_step = float(max(buf.st_phi[-2:]))
         buf.time.append(st.t)
         if self._keep:
             buf.q.append(st.q.copy())
             buf.v.append(st.v.copy())
             buf.acc.append(st.acc.copy())
             buf.lam.append(st.lam.copy())
-            for k, val in self.p.output(st.t, st.q, st.v, st.acc, st.lam).items():
+            out = self.p.output(st.t, st.q, st.v, st.acc, st.lam)
+            if phi_step is not None and "constraint_violation" in out:
+                out["constraint_violation"] = phi_step
+            for k, val in out.items():
                 buf.outputs.setdefault(k, []).append(val)
         if self._on_output is not None:
             info = StepInfo(int(self.stats["n_steps"]), int(buf.st_it[-1]) if buf.st_it else 0,
                             int(buf.st_fact[-1]) if buf.st_fact else 0,
-                            float(buf.st_h[-1]) if buf.st_h else 0.0, dict(self.stats))
+                            float(buf.st_h[-1]) if buf.st_h else 0.0, dict(self.stats),
+                            interpolated, phi_step)
             if self._on_output(st, info):
                 raise _Stopped(f"{Status.STOPPED.value} at t = {st.t:.6g} s", st)
 

@@ -50,13 +50,17 @@ class StepInfo:
 
     ``step``: steps taken so far; ``newton_iterations``: Newton iterations of the last step (0 at
     t = 0); ``factorizations``: of the last step; ``h`` [s]: its size; ``stats``: the running
-    counters (a copy: ``n_steps``, ``n_newton``, ``n_factorizations``, ``n_rejected``, ...)."""
+    counters (a copy: ``n_steps``, ``n_newton``, ``n_factorizations``, ``n_rejected``, ...);
+    ``interpolated``: the state lies inside the last step (adaptive steps' dense output), and then
+    ``constraint_violation`` is the solver's at the step's ends (else None)."""
 
     step: int
     newton_iterations: int
     factorizations: int
     h: float
     stats: dict
+    interpolated: bool = False
+    constraint_violation: float | None = None
 
 
 @dataclass
