@@ -273,3 +273,26 @@ def test_servo_laws():
     tab = s.updated({"servo": {"law": "table", "table": [[0, 85], [2, 40], [4, 0]]}}).servo
     assert servo_motion(tab, th0, 2.0)[0] == pytest.approx(40 * DEG)
     assert servo_motion(tab, th0, 9.0) == (0.0, 0.0, 0.0)
+
+
+def test_servo_breakpoints_reach_the_compiled_model():
+    """The times where a servo law is not smooth (its start and end; a table's knots) and an
+    elastic release's (the release and the end of its ramp) are the compiled model's breakpoints,
+    shifted by each petal's start time: adaptive steps end there."""
+    from petalsim.fdst.run import build_checked
+    from petalsim.fdst.scenario import servo_breakpoints
+    coarse = {"mesh": {"center_n": 4, "center_n_radial": 1, "center_ratio": 1.0, "petal_n_radial": 1,
+                       "petal_n_circ": 4, "petal_ratio": 1.0, "quadrature": 3}}
+    theta0 = math.radians(85.0)
+    sc = get_preset("servo").updated({**coarse, "petals": {"A1": {"start_time": 0.5}}})
+    assert servo_breakpoints(sc.servo, theta0) == (0.0, pytest.approx(85.0 / 15.0))
+    bp = build_checked(sc).system.compile().breakpoints()
+    assert bp.tolist() == pytest.approx([0.5, 0.5 + 85.0 / 15.0])
+    rate = sc.updated({"servo": {"law": "constant-rate", "rate": 17.0}})
+    assert servo_breakpoints(rate.servo, theta0) == (0.0, pytest.approx(85.0 / 17.0))
+    table = sc.updated({"servo": {"law": "table", "table": [[0.0, 85.0], [2.0, 30.0], [4.0, 0.0]]}})
+    assert servo_breakpoints(table.servo, theta0) == (0.0, 0.0, 2.0, 4.0)
+    assert build_checked(table).system.compile().breakpoints().tolist() == pytest.approx([0.5, 2.5, 4.5])
+    el = get_preset("elastic-hinge").updated(coarse)
+    bp = build_checked(el).system.compile().breakpoints()
+    assert bp.tolist() == pytest.approx([0.0, el.elastic.release_time])
