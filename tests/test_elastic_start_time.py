@@ -3,8 +3,11 @@ stays folded until then and afterwards moves exactly as the same petal released 
 shifted by 0.5 s.
 
 Scenario: the ``elastic-hinge`` preset (A1 elastic, A2..A8 held) on a coarse mesh (4 x 1
-elements per sub-mirror, 3 x 3 Gauss points), dt 2 ms, an output every 5 steps (10 ms, so that
-0.5 s is an output time and both runs share their output times after it), 0.1 s of motion.
+elements per sub-mirror, 3 x 3 Gauss points), dt 1 ms, an output every 10 steps (10 ms, so that
+0.5 s is an output time and both runs share their output times after it), 0.1 s of motion. (At
+dt 2 ms the release's first steps are near the limit of Newton's convergence with
+``rho_inf`` 0.8: a step was cut now and then, depending on the wall-clock-timed reuse of the
+factors, so the two runs' step counts could differ.)
 Center-fixed, and free-floating too: with every petal held and no external force nothing moves
 before the release in either configuration (the satellite included), so the delayed run starts
 its motion from the same state as the t = 0 run. Found: the shifted motions agree to ~1e-10 rad
@@ -20,7 +23,7 @@ import petalsim as ps
 
 START = 0.5                 # release of the delayed run [s]
 MOTION = 0.1                # simulated after the release [s]
-DT, EVERY = 2e-3, 5
+DT, EVERY = 1e-3, 10
 MESH = {"center_n": 4, "center_n_radial": 1, "center_ratio": 1.0, "petal_n_radial": 1,
         "petal_n_circ": 4, "petal_ratio": 1.0, "quadrature": 3}
 
