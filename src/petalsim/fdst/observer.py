@@ -53,13 +53,17 @@ class FdstObserver:
         self.meshes = submirror_meshes(geo)
         els = [model.elements[n] for n in SUBMIRRORS]
         self.rules = [el.surface_rule(4) for el in els]
+        # the sub-mirrors' reference points, normals, weights and offsets, stacked (surface RMS)
+        self._rule_stack = (np.vstack([r.points.reshape(-1, 3) for r in self.rules]),
+                            np.vstack([r.normals.reshape(-1, 3) for r in self.rules]),
+                            np.concatenate([r.weights.ravel() for r in self.rules]),
+                            np.cumsum([0] + [r.weights.size for r in self.rules]).astype(np.int64))
         self.q0_nodes = [geo.q0_node(k) for k in range(8)]
         self.jq0_nodes = [geo.jq0_node(k) for k in range(8)]
         # each petal's optical axis in its folded start: the deployed +z, folded with it
         self.petal_axes0 = [geo.fold_transform(k, bool(model.forward[k]), model.fold_angles[k])[0][:, 2]
                             for k in range(8)]
         self.rim = [mesh.node_sets["rim"] for mesh in self.meshes[1:]]
-        self._rule_stack = None
         self.mass_h = [el.scalar_mass_matrix for el in els]
         # the sums of each scalar mass matrix's position-coefficient rows: (Mh A)[0::3].sum(0) as
         # one product with A
@@ -183,14 +187,7 @@ class FdstObserver:
     def surface_figures(self, q, angles, t_hub, R_hub) -> dict:
         """Per sub-mirror and whole-aperture surface RMS (area integrals at quadrature points)."""
         pts = [rule.positions(self.coords(q, i)) for i, rule in enumerate(self.rules)]
-        stack = self._rule_stack
-        if stack is None:          # the sub-mirrors' reference points, normals, weights, stacked
-            stack = self._rule_stack = (
-                np.vstack([r.points.reshape(-1, 3) for r in self.rules]),
-                np.vstack([r.normals.reshape(-1, 3) for r in self.rules]),
-                np.concatenate([r.weights.ravel() for r in self.rules]),
-                np.cumsum([0] + [r.weights.size for r in self.rules]).astype(np.int64))
-        X, N, w_all, start = stack
+        X, N, w_all, start = self._rule_stack
         x_all = np.vstack(pts)
         rms = mt.surface_rms_stacked(X, N, x_all, w_all, start)
         deployed = np.abs(angles) <= mt.DEPLOYED_TOLERANCE

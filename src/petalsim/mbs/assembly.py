@@ -23,6 +23,8 @@ only when the iteration matrix is rebuilt.
 """
 from __future__ import annotations
 
+from functools import cached_property
+
 import numpy as np
 import scipy.linalg as sla
 import scipy.sparse as sp
@@ -464,106 +466,80 @@ class Assembly:
 
     # ------------------------------------------------------------------ diagnostics
     def energies(self, q, v, t=None):
-        T, V = 0.0, 0.0
-        if self.group is not None:
-            T += self.group.kinetic_energy(q, v)
-            V -= float(np.sum(self.group.mass[:, None] * q[self.group.ir] * self.g))
-        for sh in self.shells:
-            qs, vs = q[sh.sl], v[sh.sl]
-            T += 0.5 * float(vs @ (sh.M @ vs))
-            V += float(sh.body.element.strain_energy(qs)) - float(qs @ sh.fg)
-        for b in self.modal:
-            x, xd = q[b.gdofs], v[b.gdofs]
-            T += b.kinetic_energy(x, xd)
-            V += b.strain_energy(x) - float(self.g @ b.mass_moment(x)[1])
-        for f in self.forces:
-            V += f.potential(q[f.gdofs], t)
-        return T, V
+        """Kinetic and potential energy ``(T, V)`` [J] (strain, gravity, springs)."""
+        return self._mechanics(q, v, t)[:2]
 
     def momenta(self, q, v):
-        P, L = np.zeros(3), np.zeros(3)
-        if self.group is not None:
-            P, L = self.group.momenta(q, v)
-        for sh in self.shells:
-            P = P + sh.body.linear_momentum(v[sh.sl])
-            L = L + sh.body.angular_momentum(q[sh.sl], v[sh.sl])
-        for b in self.modal:
-            Pb, Lb = b.momenta(q[b.gdofs], v[b.gdofs])
-            P, L = P + Pb, L + Lb
-        return P, L
+        """Linear and angular momentum about the origin ``(P, L)``."""
+        return self._mechanics(q, v, t=None, energy=False)[2:4]
 
     def linear_momentum(self, q, v):
-        """Total linear momentum [kg m/s] (the first of :meth:`momenta`, without the angular)."""
+        """Total linear momentum [kg m/s] (the first of :meth:`momenta`, without the angular:
+        every co-rotated Newton increment asks for it)."""
         P = self.group.momenta(q, v)[0] if self.group is not None else np.zeros(3)
-        for sh in self.shells:
-            P = P + sh.body.linear_momentum(v[sh.sl])
+        if self.shells:
+            idx, _, _, W, _ = self._shell_stack
+            P = P + W @ v[idx]
         for b in self.modal:
             P = P + b.momenta(q[b.gdofs], v[b.gdofs])[0]
         return P
 
     def center_of_mass(self, q):
-        mt, mx = 0.0, np.zeros(3)
-        if self.group is not None:
-            mt += self.group.mass.sum()
-            mx += (self.group.mass[:, None] * q[self.group.ir]).sum(axis=0)
-        for sh in self.shells:
-            m_s, mx_s = sh.body.mass_moment(q[sh.sl])
-            mt += m_s
-            mx += mx_s
-        for b in self.modal:
-            m_b, mx_b = b.mass_moment(q[b.gdofs])
-            mt += m_b
-            mx += mx_b
-        return mx / mt if mt > 0 else mx
+        return self._mechanics(q, np.zeros(self.n), t=None, energy=False)[4]
 
-    def _mechanics(self, q, v, t):
-        """``(T, V, P, L, center of mass)`` in one pass: each shell's ``M v`` once, its strain
-        energy on the thread pool (the shells are disjoint; the kernel releases the GIL)."""
-        U = np.zeros(len(self.shells))
+    def _mechanics(self, q, v, t, energy=True):
+        """``(T, V, P, L, center of mass)`` in one pass: the ANCF shells' ``M v`` once (stacked),
+        their strain energies on the thread pool (the shells are disjoint; the kernel releases the
+        GIL). ``energy=False``: ``T = V = 0`` (the momenta and the centre of mass alone)."""
+        T, V = 0.0, 0.0
+        if energy:
+            U = np.zeros(len(self.shells))
 
-        def strain(i):
-            sh = self.shells[i]
-            U[i] = sh.body.element.strain_energy(q[sh.sl])
-        run_balanced(strain, [sh.body.n for sh in self.shells])
-        T, V = 0.0, float(U.sum())
+            def strain(i):
+                sh = self.shells[i]
+                U[i] = sh.body.element.strain_energy(q[sh.sl])
+            run_balanced(strain, [sh.body.n for sh in self.shells])
+            V = float(U.sum())
         P, L, mt, mx = np.zeros(3), np.zeros(3), 0.0, np.zeros(3)
         if self.group is not None:
-            T += self.group.kinetic_energy(q, v)
-            V -= float(np.sum(self.group.mass[:, None] * q[self.group.ir] * self.g))
+            if energy:
+                T += self.group.kinetic_energy(q, v)
+                V -= float(np.sum(self.group.mass[:, None] * q[self.group.ir] * self.g))
             P, L = self.group.momenta(q, v)
             mt += self.group.mass.sum()
             mx += (self.group.mass[:, None] * q[self.group.ir]).sum(axis=0)
         if self.shells:            # all ANCF shells at once (their M, gravity and mass rows stacked)
-            idx, M, fg, W, m_s = self._shell_stack()
+            idx, M, fg, W, m_s = self._shell_stack
             qs, vs = q[idx], v[idx]
             Mv = M @ vs
-            T += 0.5 * float(vs @ Mv)
-            V -= float(qs @ fg)
+            if energy:
+                T += 0.5 * float(vs @ Mv)
+                V -= float(qs @ fg)
             P = P + W @ vs
             L = L + cross(qs.reshape(-1, 3), Mv.reshape(-1, 3)).sum(axis=0)
             mt, mx = mt + m_s, mx + W @ qs
         for b in self.modal:
             x, xd = q[b.gdofs], v[b.gdofs]
-            T += b.kinetic_energy(x, xd)
             m_b, mx_b = b.mass_moment(x)
-            V += b.strain_energy(x) - float(self.g @ mx_b)
+            if energy:
+                T += b.kinetic_energy(x, xd)
+                V += b.strain_energy(x) - float(self.g @ mx_b)
             Pb, Lb = b.momenta(x, xd)
             P, L, mt, mx = P + Pb, L + Lb, mt + m_b, mx + mx_b
-        for f in self.forces:
-            V += f.potential(q[f.gdofs], t)
+        if energy:
+            for f in self.forces:
+                V += f.potential(q[f.gdofs], t)
         return T, V, P, L, (mx / mt if mt > 0 else mx)
 
+    @cached_property
     def _shell_stack(self):
         """The ANCF shells' coordinates ``idx``, block-diagonal mass matrix, gravity forces, mass
-        rows (:attr:`ShellBody.mass_rows`) and total mass, built once for the outputs."""
-        st = getattr(self, "_stack", None)
-        if st is None:
-            idx = np.concatenate([np.arange(sh.sl.start, sh.sl.stop) for sh in self.shells])
-            M = sp.block_diag([sh.M for sh in self.shells], format="csr")
-            W = np.hstack([sh.body.mass_rows for sh in self.shells])
-            mass = sum(sh.body.mass_moment(np.zeros(sh.body.n))[0] for sh in self.shells)
-            st = self._stack = (idx, M, np.concatenate([sh.fg for sh in self.shells]), W, mass)
-        return st
+        rows (:attr:`ShellBody.mass_rows`) and total mass."""
+        idx = np.concatenate([np.arange(sh.sl.start, sh.sl.stop) for sh in self.shells])
+        M = sp.block_diag([sh.M for sh in self.shells], format="csr")
+        W = np.hstack([sh.body.mass_rows for sh in self.shells])
+        mass = sum(sh.body.mass_moment(np.zeros(sh.body.n))[0] for sh in self.shells)
+        return idx, M, np.concatenate([sh.fg for sh in self.shells]), W, mass
 
     def output(self, t, q, v, a, lam):
         T, V, P, L, com = self._mechanics(q, v, t)

@@ -14,6 +14,8 @@ loop in a Newton iteration.
 """
 from __future__ import annotations
 
+from functools import cached_property
+
 import numpy as np
 import scipy.sparse as sp
 
@@ -194,17 +196,13 @@ class ShellBody:
         return G
 
     # momenta (ANCF: M = Mhat kron I3, so the coefficient vectors c_k carry them exactly)
-    @property
+    @cached_property
     def mass_rows(self) -> np.ndarray:
         """``W (3, n)``: the sums of the constant ``M``'s position rows per component, so that
         ``W qd`` is the linear momentum [kg m/s] and ``W q`` the first mass moment [kg m]
-        (3 dot products instead of ``M qd``; built once)."""
-        W = getattr(self, "_mass_rows", None)
-        if W is None:
-            pos = np.asarray(self.position_dofs)
-            W = np.stack([np.asarray(self.M[pos[:, k]].sum(axis=0)).ravel() for k in range(3)])
-            self._mass_rows = W
-        return W
+        (3 dot products instead of ``M qd``)."""
+        pos = np.asarray(self.position_dofs)
+        return np.stack([np.asarray(self.M[pos[:, k]].sum(axis=0)).ravel() for k in range(3)])
 
     def linear_momentum(self, qd: np.ndarray) -> np.ndarray:
         return self.mass_rows @ qd
