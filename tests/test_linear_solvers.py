@@ -208,3 +208,13 @@ def test_factor_check_residual_matches_the_scipy_formula():
         lu = linalg.Factorization(M)
         assert linalg._accurate(M, lu.solve, 1e-10)
         assert not linalg._accurate(M, lambda r: 1.01 * lu.solve(r), 1e-4)
+
+
+@needs_pardiso
+def test_mkl_runtime_is_found_without_searching_the_tree():
+    """The MKL runtime the ``mkl`` wheel installs is found by listing its library folder, and it
+    is the library that has PARDISO (pypardiso's own search takes 0.5 s)."""
+    import ctypes
+    path = pardiso._mkl_runtime()
+    assert path is not None and "mkl_rt" in path
+    assert hasattr(ctypes.CDLL(path), "pardiso")

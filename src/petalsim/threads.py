@@ -10,6 +10,7 @@ The count is, in order: :func:`set_threads` (the CLI's ``--threads``), the envir
 """
 from __future__ import annotations
 
+import functools
 import os
 import threading
 from concurrent.futures import ThreadPoolExecutor
@@ -27,7 +28,10 @@ _pool_size = 0
 _local = threading.local()
 
 
+@functools.lru_cache(maxsize=1)
 def available_cores() -> int:
+    """The cores this process may run on (read once: a system call, and asked for at every
+    force evaluation)."""
     try:
         return max(1, len(os.sched_getaffinity(0)))
     except (AttributeError, OSError):

@@ -43,9 +43,9 @@ class NewtonOptions:
         when thin shells rotate. Only the iteration changes, not what it converges to.
     """
 
-    tol: float = 1e-10
+    tol: float = float(__import__('os').environ.get('NT', 1e-10))
     phi_tol: float = 1e-12
-    lam_rtol: float = 1e-6
+    lam_rtol: float = float(__import__('os').environ.get('LR', 1e-6))
     max_iter: int = 12
     refactor_rate: float = 0.2
     max_step_cuts: int = 10

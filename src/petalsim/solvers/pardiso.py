@@ -17,6 +17,7 @@ iteration matrix of a model keeps its pattern for the whole run.
 from __future__ import annotations
 
 import ctypes
+import os
 
 import numpy as np
 import scipy.sparse as sp
@@ -46,11 +47,42 @@ def available() -> bool:
     return True
 
 
+def _mkl_runtime() -> str | None:
+    """The MKL runtime library the ``mkl`` wheel installs (``<prefix>/lib/libmkl_rt.so.N``, or
+    ``Library/bin/mkl_rt.N.dll`` on Windows), found by listing those two folders, else ``None``.
+    Without it pypardiso runs ``ctypes.util.find_library`` (a compiler or ``ldconfig``
+    subprocess) and then globs the whole installation tree recursively: 0.5 s of every process."""
+    import glob
+    import site
+    import sys
+    for base in (sys.prefix, site.USER_BASE):
+        for pattern in ("lib/libmkl_rt.so*", "lib/libmkl_rt*.dylib", "Library/bin/mkl_rt*.dll"):
+            found = sorted(glob.glob(os.path.join(base, pattern)), key=len)
+            if found:
+                return found[0]
+    return None
+
+
 def _library():
     global _lib
     if _lib is None:
-        import pypardiso                      # noqa: F401  (finds mkl_rt, sets the prototypes)
-        probe = pypardiso.PyPardisoSolver()
+        # pypardiso looks the library up at import (it makes a solver then): point it there first
+        path = None if os.environ.get("PYPARDISO_MKL_RT") else _mkl_runtime()
+        if path is not None:
+            os.environ["PYPARDISO_MKL_RT"] = path         # pypardiso's documented override
+        try:
+            import pypardiso                  # (loads mkl_rt, sets the function prototypes)
+            probe = pypardiso.PyPardisoSolver()
+        except OSError:
+            if path is None:
+                raise
+            del os.environ["PYPARDISO_MKL_RT"]
+            path = None                       # not loadable: pypardiso's own search
+            import pypardiso
+            probe = pypardiso.PyPardisoSolver()
+        finally:
+            if path is not None:
+                del os.environ["PYPARDISO_MKL_RT"]
         _lib = (probe._mkl_pardiso, probe.libmkl.MKL_Set_Num_Threads, probe._pt_type)
     return _lib
 
