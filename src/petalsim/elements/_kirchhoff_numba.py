@@ -353,47 +353,36 @@ def strain_energy_kernel(qc, ecoef, S, wdA, Tm, Aref, Bref, P, abd):  # pragma: 
     :meth:`petalsim.elements.kirchhoff.KirchhoffShell._strains` (same algebra, one element at a
     time: the output path evaluates it at every frame)."""
     n_el, nq = wdA.shape
-    g = np.empty((nq, 5, 3))
     Xr = np.empty((nq, 3))
-    nrm = np.empty((nq, 3))
+    bq = np.empty((nq, 3))
     e6 = np.empty(6)
-    b = np.empty(3)
     xe = np.empty((12, 3))
     U = 0.0
     for e in range(n_el):
         for k in range(12):                 # the element's coefficients, gathered once
             for c in range(3):
                 xe[k, c] = qc[ecoef[e, k], c]
+        G = np.dot(S[e].reshape((nq * 5, 12)), xe)      # r_u, r_v, r_uu, r_vv, r_uv per point
         for q in range(nq):
-            for d in range(5):
-                s0 = s1 = s2 = 0.0
-                for k in range(12):
-                    w = S[e, q, d, k]
-                    s0 += w * xe[k, 0]
-                    s1 += w * xe[k, 1]
-                    s2 += w * xe[k, 2]
-                g[q, d, 0], g[q, d, 1], g[q, d, 2] = s0, s1, s2
-            r1, r2 = g[q, 0], g[q, 1]
-            a0 = r1[1] * r2[2] - r1[2] * r2[1]
-            a1 = r1[2] * r2[0] - r1[0] * r2[2]
-            a2 = r1[0] * r2[1] - r1[1] * r2[0]
+            g = G[5 * q:5 * q + 5]
+            r10, r11, r12 = g[0, 0], g[0, 1], g[0, 2]
+            r20, r21, r22 = g[1, 0], g[1, 1], g[1, 2]
+            a0 = r11 * r22 - r12 * r21
+            a1 = r12 * r20 - r10 * r22
+            a2 = r10 * r21 - r11 * r20
             L = np.sqrt(a0 * a0 + a1 * a1 + a2 * a2)
-            nrm[q, 0], nrm[q, 1], nrm[q, 2] = a0 / L, a1 / L, a2 / L
-            Xr[q, 0] = r1[0] * r1[0] + r1[1] * r1[1] + r1[2] * r1[2] - Aref[e, q, 0]
-            Xr[q, 1] = r2[0] * r2[0] + r2[1] * r2[1] + r2[2] * r2[2] - Aref[e, q, 1]
-            Xr[q, 2] = r1[0] * r2[0] + r1[1] * r2[1] + r1[2] * r2[2] - Aref[e, q, 2]
+            n0, n1, n2 = a0 / L, a1 / L, a2 / L
+            Xr[q, 0] = (r10 * r10 + r11 * r11 + r12 * r12) - Aref[e, q, 0]
+            Xr[q, 1] = (r20 * r20 + r21 * r21 + r22 * r22) - Aref[e, q, 1]
+            Xr[q, 2] = (r10 * r20 + r11 * r21 + r12 * r22) - Aref[e, q, 2]
+            for m in range(3):
+                bq[q, m] = (g[2 + m, 0] * n0 + g[2 + m, 1] * n1 + g[2 + m, 2] * n2) - Bref[e, q, m]
+        Xb = np.dot(P[e], Xr)                            # assumed membrane metric change
         for q in range(nq):
-            X0 = X1 = X2 = 0.0
-            for r in range(nq):
-                X0 += P[e, q, r] * Xr[r, 0]
-                X1 += P[e, q, r] * Xr[r, 1]
-                X2 += P[e, q, r] * Xr[r, 2]
-            for k in range(3):
-                b[k] = (g[q, 2 + k, 0] * nrm[q, 0] + g[q, 2 + k, 1] * nrm[q, 1]
-                        + g[q, 2 + k, 2] * nrm[q, 2]) - Bref[e, q, k]
             for i in range(3):
-                e6[i] = 0.5 * (Tm[e, q, i, 0] * X0 + Tm[e, q, i, 1] * X1 + Tm[e, q, i, 2] * X2)
-                e6[3 + i] = -(Tm[e, q, i, 0] * b[0] + Tm[e, q, i, 1] * b[1] + Tm[e, q, i, 2] * b[2])
+                t0, t1, t2 = Tm[e, q, i, 0], Tm[e, q, i, 1], Tm[e, q, i, 2]
+                e6[i] = 0.5 * (t0 * Xb[q, 0] + t1 * Xb[q, 1] + t2 * Xb[q, 2])
+                e6[3 + i] = -(t0 * bq[q, 0] + t1 * bq[q, 1] + t2 * bq[q, 2])
             w = 0.0
             for i in range(6):
                 s = 0.0
