@@ -22,7 +22,12 @@ class NewtonOptions:
     tol : increment tolerance relative to the coordinate scales (see module docstring).
     phi_tol : constraint residual tolerance, relative to each equation's scale (a length [m]
         for position equations, 1 for dimensionless ones).
-    lam_rtol : multiplier increment tolerance, relative to the largest multiplier so far.
+    lam_rtol : multiplier increment tolerance, relative to the largest multiplier so far. The
+        motion is converged by ``tol`` (whose increments carry the multipliers' effect on ``q``);
+        this bounds the reported reactions' Newton error, far below the index-3 scheme's own
+        multiplier error. 1e-4: the plate benchmark's tip response and the telescope's Q0
+        deformation agree with 1e-6's to 1e-6 and 1e-4 of their peaks, the drive torques to
+        1.7e-4, at 19% (plate) and 9% (telescope) fewer iterations (``benchmarks/README.md``).
     max_iter : iterations per attempt (with old factors up to four times as many, as many as a
     factorization costs). refactor_rate : contraction rate above which the next step
     refactorizes while a factorization costs less than ten iterations (above that, at 0.5, and at
@@ -43,9 +48,9 @@ class NewtonOptions:
         when thin shells rotate. Only the iteration changes, not what it converges to.
     """
 
-    tol: float = float(__import__('os').environ.get('NT', 1e-10))
+    tol: float = 1e-10
     phi_tol: float = 1e-12
-    lam_rtol: float = float(__import__('os').environ.get('LR', 1e-6))
+    lam_rtol: float = 1e-4
     max_iter: int = 12
     refactor_rate: float = 0.2
     max_step_cuts: int = 10
