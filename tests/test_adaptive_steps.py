@@ -88,6 +88,27 @@ def test_step_control_rejects_bad_settings():
         StepControl(0.0)
     with pytest.raises(ps.InputError, match="step_control.grow"):
         StepControl(1e-6, grow=1.0)
+    for bad in (-1e-3, 0.5, float("nan"), True):
+        with pytest.raises(ps.InputError, match=r"step_control.newton_fraction: must be in \[0, 0.1\]"):
+            StepControl(1e-6, newton_fraction=bad)
+
+
+def test_newton_stops_at_a_fraction_of_the_step_tolerance():
+    """With the Newton tolerance at 1e-3 of the step tolerance (instead of 1e-12) the pendulum
+    takes fewer Newton iterations and still meets the DOP853 reference as closely: the two runs
+    differ by far less than either's error."""
+    runs = {}
+    for fraction in (0.0, 1e-3):
+        s, hinge, ref, phi0 = _pendulum()
+        out = s.simulate(2.0, 1e-3, output_every=20, step_control=StepControl(1e-7, newton_fraction=fraction),
+                         newton=ps.NewtonOptions(tol=1e-12, factorization_cost=30.0))
+        assert out.success
+        runs[fraction] = (phi0 - out.joint_angle(hinge), out.stats["n_newton"], ref.sol(out.time)[0])
+    (a, n_tight, ref_a), (b, n_loose, ref_b) = runs[0.0], runs[1e-3]
+    err = np.abs(a - ref_a).max()
+    assert np.abs(b - ref_b).max() < 1.1 * err
+    assert a.shape == b.shape and np.abs(a - b).max() < 0.05 * err
+    assert n_loose < 0.9 * n_tight, (n_loose, n_tight)
 
 
 def test_interpolated_state_is_exact_for_cubics():

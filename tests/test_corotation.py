@@ -71,13 +71,14 @@ def test_corotated_factors_change_the_iteration_not_the_run(adaptive):
     """A plate swung through ~40 degrees: the joint angle and the plate's coordinates
     with and without co-rotated factors agree to 1e-9 of their ranges at a tight Newton
     tolerance with fixed steps (measured 3e-11), to 3e-8 with error-controlled steps at tolerance
-    1e-7 (measured 6e-9: the step sizes follow the error estimate of each run's iterates);
+    1e-7 and the Newton tolerance kept at 1e-12 (``newton_fraction`` 0; measured 6e-9: the step
+    sizes follow the error estimate of each run's iterates);
     co-rotated, the run needs fewer factorizations."""
     runs = {}
     for corotate in (False, True):
         s, plate, j = _swinging_plate()
         out = s.simulate(0.4, 2e-3, rho_inf=0.9, output_every=5,
-                         step_control=StepControl(1e-7) if adaptive else None,
+                         step_control=StepControl(1e-7, newton_fraction=0.0) if adaptive else None,
                          newton=NewtonOptions(tol=1e-12, factorization_cost=10.0, corotate=corotate))
         assert out.success, out.message
         runs[corotate] = (out.coordinates(plate), out.joint_angle(j), out.stats["n_factorizations"])

@@ -218,3 +218,21 @@ def test_mkl_runtime_is_found_without_searching_the_tree():
     path = pardiso._mkl_runtime()
     assert path is not None and "mkl_rt" in path
     assert hasattr(ctypes.CDLL(path), "pardiso")
+
+
+@needs_pardiso
+@pytest.mark.parametrize("user", [None, "50"])
+def test_mkl_threads_do_not_spin_between_solves(user):
+    """Loading PARDISO sets Intel OpenMP's block time to 0 (idle MKL threads spinning for 200 ms
+    starve the shell kernel's thread pool), unless the user chose one."""
+    import os
+    import subprocess
+    import sys
+    env = {k: v for k, v in os.environ.items() if k != "KMP_BLOCKTIME"}
+    if user is not None:
+        env["KMP_BLOCKTIME"] = user
+    code = ("import os; from petalsim.solvers import pardiso; pardiso._library(); "
+            "print(os.environ['KMP_BLOCKTIME'])")
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True,
+                         check=True).stdout.strip()
+    assert out == (user if user is not None else pardiso.BLOCKTIME_MS)

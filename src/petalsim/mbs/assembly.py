@@ -83,6 +83,31 @@ class Assembly:
         self._shell_group = self._make_shell_group()
 
     # ------------------------------------------------------------------ scales
+    def _newton_scale(self) -> np.ndarray:
+        """Newton's increment scales: :attr:`coordinate_scale`, but an ANCF shell's nodal slopes
+        at ``L / l`` (``l`` the chart size of the largest element at the node): a slope increment
+        ``ds`` moves the element's points by at most ``~0.15 l ds`` (cubic Hermite), so the
+        slopes are then held to the accuracy the positions have, and no tighter. At unit scale
+        a free corner's slopes, which carry the shells' unresolved high-frequency response, kept
+        Newton iterating long after every position had converged."""
+        scale = self.coordinate_scale.copy()
+        for sh in self.shells:
+            body = sh.body
+            mesh = getattr(body.element, "mesh", None)
+            n_nodes = body.position_dofs.shape[0]
+            per_node = body.n // max(1, n_nodes)
+            if (mesh is None or per_node * n_nodes != body.n or per_node <= 3 or not np.array_equal(
+                    body.position_dofs, per_node * np.arange(n_nodes)[:, None] + np.arange(3))):
+                continue
+            size = np.sqrt(np.abs(mesh.chart_areas()))
+            le = np.zeros(n_nodes)
+            np.maximum.at(le, mesh.quads.ravel(), np.repeat(size, mesh.quads.shape[1]))
+            le = np.where(le > 0, le, self.L)
+            slopes = (body.offset + per_node * np.arange(n_nodes)[:, None]
+                      + np.arange(3, per_node)).ravel()
+            scale[slopes] = np.maximum(1.0, np.repeat(self.L / le, per_node - 3))
+        return scale
+
     def _scales(self):
         n = self.n
         is_len = np.zeros(n, dtype=bool)
@@ -101,6 +126,7 @@ class Assembly:
         self.L = max(1e-3, ext, max(radii))
         self.is_length = is_len
         self.coordinate_scale = np.where(is_len, self.L, 1.0)
+        self.newton_scale = self._newton_scale()
         lr = np.concatenate([c.length_rows for c in self.constraints]) if self.constraints else np.zeros(0, bool)
         self.length_rows = lr.astype(bool)
         self.constraint_scale = np.where(self.length_rows, self.L, 1.0)

@@ -72,6 +72,14 @@ from round-off in the membrane forces while the increments still converge):
 - constraints: every residual below ``phi_tol`` in its own scale, checked on the updated
   coordinates (a constraint-only evaluation, no forces).
 
+ANCF shell slopes are weighted at ``L / l`` instead of 1 (``l`` the size of the largest element
+at the node: a slope increment ``ds`` moves the element's points by ~``0.15 l ds``), so they are
+held to their positions' accuracy (``petalsim.mbs.assembly.Assembly._newton_scale``). In an
+error-controlled run ``tol`` and ``phi_tol`` are no tighter than
+``StepControl.newton_fraction`` (1e-3) times the step tolerance: the all-petals deployment at a
+step tolerance of 1e-6 converged each step to 1e-10 while allowing 1e-6 of local error; at 1e-9
+it takes 918 Newton iterations and 32 factorizations instead of 1108 and 45.
+
 rho_inf = 1: the index-3 scheme without numerical dissipation is unstable on constrained
 systems (Cardona and Geradin 1989): the velocity error normal to the constraints alternates in
 sign from step to step and drives a linearly growing acceleration/multiplier error, which
@@ -134,7 +142,14 @@ class Integrator:
         self.newton = newton
         self.n, self.m = problem.n, problem.m
         self.scale = np.asarray(problem.coordinate_scale, dtype=float)
-        self.phi_w = newton.phi_tol * np.asarray(problem.constraint_scale, dtype=float)
+        # Newton's increment weights (an ANCF shell's slopes at their positions' accuracy, see
+        # petalsim.mbs.assembly.Assembly._newton_scale); the step error keeps coordinate_scale
+        self.newton_scale = np.asarray(getattr(problem, "newton_scale", self.scale), dtype=float)
+        # Newton's tolerances; an error-controlled run's no tighter than a fraction of its error
+        # tolerance (StepControl.newton_fraction)
+        floor = control.newton_fraction * control.tol if control is not None else 0.0
+        self.tol = max(newton.tol, floor)
+        self.phi_w = max(newton.phi_tol, floor) * np.asarray(problem.constraint_scale, dtype=float)
         self.s = float(problem.mass_scale)
         self._L = float(np.max(self.scale)) if self.n else 1.0
         self.linear_solver = resolve_linear_solver(newton.linear_solver)
@@ -239,7 +254,7 @@ class Integrator:
         return factorize(A, self.linear_solver, reproducible=self._reproducible)
 
     def _weights(self, q):
-        return self.newton.tol * np.maximum(self.scale, np.abs(q))
+        return self.tol * np.maximum(self.newton_scale, np.abs(q))
 
     def _phi_err(self, phi, inactive):
         if self.m == 0:
@@ -396,7 +411,7 @@ class Integrator:
             # the test asks for 1e-3 F, or for F when the increments no longer contract
             # (round-off, e.g. the stalling residual of stiff ANCF shells).
             lam_ref = max(self._lam_max, float(np.max(np.abs(lam)))) if self.m else 0.0
-            F = self.newton.tol * self._L * s / c
+            F = self.tol * self._L * s / c
             lam_tol = max(self.newton.lam_rtol * lam_ref, 1e-3 * F)
             dl = float(np.max(np.abs(dlam))) if self.m else 0.0
             lam_norm = dl / lam_tol

@@ -92,11 +92,18 @@ class StepControl:
     h_max : the largest step [s]; ``None``: no limit but the error estimate (steps may be longer
         than the output interval: the outputs are interpolated inside them).
     grow : the largest growth factor of the step at a change of its size.
+    newton_fraction : the Newton iteration's increment and constraint tolerances in an
+        error-controlled run, as a fraction of ``tol`` (where :class:`NewtonOptions`' are
+        tighter): converging each step far below the error it is allowed to make costs
+        iterations and buys nothing (Brenan, Campbell & Petzold 1996, sec. 5.2.2: DASSL stops
+        Newton at a third of the local error tolerance; 1e-3 here, in the max norm). 0: the
+        :class:`NewtonOptions` as given.
     """
 
     tol: float = 1e-6
     h_max: float | None = None
     grow: float = 2.0
+    newton_fraction: float = 1e-3
 
     def __post_init__(self):
         if not (isinstance(self.tol, (int, float)) and math.isfinite(self.tol) and self.tol > 0):
@@ -106,6 +113,10 @@ class StepControl:
             raise InputError(f"step_control.h_max: must be None or a positive time [s], got {h!r}")
         if not (isinstance(self.grow, (int, float)) and 1.0 < self.grow <= 10.0):
             raise InputError(f"step_control.grow: must be in (1, 10], got {self.grow!r}")
+        f = self.newton_fraction
+        if not (isinstance(f, (int, float)) and not isinstance(f, bool) and math.isfinite(f)
+                and 0.0 <= f <= 0.1):
+            raise InputError(f"step_control.newton_fraction: must be in [0, 0.1], got {f!r}")
 
 
 @dataclass(frozen=True)

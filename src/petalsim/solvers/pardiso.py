@@ -63,9 +63,17 @@ def _mkl_runtime() -> str | None:
     return None
 
 
+#: Intel OpenMP's wait before an idle thread sleeps [ms], unless the user set ``KMP_BLOCKTIME``:
+#: at its default (200 ms) PARDISO's threads spin on the second core between solves and starve
+#: the shell kernel's thread pool (all-petals deployment, 10 s: 12.2 s wall, 9.7-10.4 s at 0)
+BLOCKTIME_MS = "0"
+
+
 def _library():
     global _lib
     if _lib is None:
+        # read when the OpenMP runtime starts, at MKL's first parallel region (after this)
+        os.environ.setdefault("KMP_BLOCKTIME", BLOCKTIME_MS)
         # pypardiso looks the library up at import (it makes a solver then): point it there first
         path = None if os.environ.get("PYPARDISO_MKL_RT") else _mkl_runtime()
         if path is not None:
