@@ -95,9 +95,10 @@ class StepControl:
     newton_fraction : the Newton iteration's increment and constraint tolerances in an
         error-controlled run, as a fraction of ``tol`` (where :class:`NewtonOptions`' are
         tighter): converging each step far below the error it is allowed to make costs
-        iterations and buys nothing (Brenan, Campbell & Petzold 1996, sec. 5.2.2: DASSL stops
-        Newton at a third of the local error tolerance; 1e-3 here, in the max norm). 0: the
-        :class:`NewtonOptions` as given.
+        iterations and buys nothing (DASSL's successor IDA, Hindmarsh et al. 2005, ACM TOMS
+        31:363, stops Newton at 0.33 of the local error tolerance by default,
+        ``IDASetNonlinConvCoef``; 1e-3 here, in the max norm). 0: the :class:`NewtonOptions` as
+        given.
     """
 
     tol: float = 1e-6
