@@ -91,6 +91,10 @@ def test_batched_constraints_and_residual_match_the_direct_evaluation():
         np.add.at(r0, c.gcols, jd * lam[c.grows])
     assert np.abs(phi - phi0).max() < 1e-14
     assert np.abs(r - r0).max() < 1e-9 * np.abs(r0).max()
+    # the stacked strain energies: each shell's, by the NumPy reference path
+    U = model._shell_group.strain_energies(q)
+    U0 = [sh.body.element.strain_energy(q[sh.sl], backend="reference") for sh in model.shells]
+    assert min(U0) > 0 and np.allclose(U, U0, rtol=1e-12, atol=0)
     assert np.array_equal(model.constraint_residual(t, q), phi)
     # the joint angle reference follows accepted states exactly as the per-joint path does
     j = model.joints[0]

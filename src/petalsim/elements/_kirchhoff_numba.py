@@ -351,14 +351,24 @@ def strain_energy_kernel(qc, ecoef, S, wdA, Tm, Aref, Bref, P, abd):  # pragma: 
     """Strain energy ``U = 1/2 sum_e sum_q wdA (e . ABD e)`` [J], ``e = (eps, kappa)`` the
     assumed membrane strains and curvatures of
     :meth:`petalsim.elements.kirchhoff.KirchhoffShell._strains` (same algebra, one element at a
-    time: the output path evaluates it at every frame)."""
+    time: the output path evaluates it at every frame); the sum of
+    :func:`element_energy_kernel`'s."""
+    out = np.empty(wdA.shape[0])
+    element_energy_kernel(qc, ecoef, S, wdA, Tm, Aref, Bref, P, abd, out)
+    return out.sum()
+
+
+@njit(cache=True, fastmath=False, nogil=True, error_model="numpy")
+def element_energy_kernel(qc, ecoef, S, wdA, Tm, Aref, Bref, P, abd, out):  # pragma: no cover - compiled
+    """Each element's strain energy [J] into ``out (n_el,)`` (see :func:`strain_energy_kernel`):
+    the stacked shells of a model in one call per thread."""
     n_el, nq = wdA.shape
     Xr = np.empty((nq, 3))
     bq = np.empty((nq, 3))
     e6 = np.empty(6)
     xe = np.empty((12, 3))
-    U = 0.0
     for e in range(n_el):
+        U = 0.0
         for k in range(12):                 # the element's coefficients, gathered once
             for c in range(3):
                 xe[k, c] = qc[ecoef[e, k], c]
@@ -390,4 +400,5 @@ def strain_energy_kernel(qc, ecoef, S, wdA, Tm, Aref, Bref, P, abd):  # pragma: 
                     s += abd[e, i, j] * e6[j]
                 w += e6[i] * s
             U += 0.5 * wdA[e, q] * w
-    return U
+        out[e] = U
+

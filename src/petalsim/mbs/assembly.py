@@ -518,7 +518,9 @@ class Assembly:
         their strain energies on the thread pool (the shells are disjoint; the kernel releases the
         GIL). ``energy=False``: ``T = V = 0`` (the momenta and the centre of mass alone)."""
         T, V = 0.0, 0.0
-        if energy:
+        if energy and self._shell_group is not None:
+            V = float(self._shell_group.strain_energies(q).sum())
+        elif energy:
             U = np.zeros(len(self.shells))
 
             def strain(i):

@@ -103,6 +103,7 @@ class ShellGroup:
             cat(a) for a in ("S", "wdA", "Tm", "A", "B", "P", "_abd"))
         self.betas = np.concatenate([np.full(el.mesh.n_elements, sh.beta) for sh, el in zip(shells, els)])
         self.zero_betas = np.zeros_like(self.betas)
+        self.element_shell = np.repeat(np.arange(len(shells)), [el.mesh.n_elements for el in els])
         self.edofs = (3 * self.ecoef[:, :, None] + np.arange(3)).reshape(-1)
         self.M = sp.block_diag([sh.M for sh in shells], format="csr")
         self.fg = np.concatenate([sh.fg for sh in shells])
@@ -122,6 +123,20 @@ class ShellGroup:
                         fe[a:b], self._data0, self._scatter0)
         map_chunks(chunk, fe.shape[0])
         return np.bincount(self.edofs, weights=fe.ravel(), minlength=self.N)
+
+    def strain_energies(self, q) -> np.ndarray:
+        """Each shell's strain energy [J], ``(n_shells,)``: the stacked elements' energies in
+        chunks on the threads, summed by shell (one compiled call per chunk: one per shell cost
+        ~30 us each, a third of the output path's energies on the telescope)."""
+        from ..elements._kirchhoff_numba import element_energy_kernel
+        qc = np.ascontiguousarray(q[self.idx].reshape(-1, 3))
+        out = np.empty(self.ecoef.shape[0])
+
+        def chunk(a, b):               # elements a..b-1; the kernel releases the GIL
+            element_energy_kernel(qc, self.ecoef[a:b], self.S[a:b], self.wdA[a:b], self.Tm[a:b],
+                                  self.A[a:b], self.B[a:b], self.P[a:b], self.abd[a:b], out[a:b])
+        map_chunks(chunk, out.size)
+        return np.bincount(self.element_shell, weights=out, minlength=len(self.shells))
 
     def residual_part(self, q, v, a):
         """``M a + f + f_d - f_g`` of all shells, ``(N,)`` in the order of :attr:`idx`."""
