@@ -64,6 +64,22 @@ def test_piston_tip_tilt_removal_and_rigid_fit():
     assert mt.surface_rms(X, N, X @ Q.T + [0.1, 2.0, -3.0], w) < 1e-13
 
 
+def test_piston_tip_tilt_removed_rms_equals_the_least_squares_residual():
+    """The compiled PTT-removed RMS equals the weighted least-squares residual by QR (lstsq) to
+    1e-9, also when the plane is 1e6 times the residual (no cancellation in the second pass)."""
+    rng = np.random.default_rng(11)
+    xy = rng.uniform(-0.5, 0.5, (800, 2)) + [0.3, -0.1]
+    w = rng.uniform(0.5, 2.0, 800)
+    rough = 1e-9 * rng.standard_normal(800)
+    for plane in (0.0, 1e-3):
+        d = plane * (1.0 + 2.0 * xy[:, 0] - 3.0 * xy[:, 1]) + rough
+        G = np.column_stack([np.ones(800), xy]) * np.sqrt(w)[:, None]
+        c, *_ = np.linalg.lstsq(G, d * np.sqrt(w), rcond=None)
+        ref = np.sqrt(np.sum((d * np.sqrt(w) - G @ c) ** 2) / w.sum())
+        assert mt.weighted_rms(d, w, xy) == pytest.approx(ref, rel=1e-9)
+    assert mt.weighted_rms(rough, w) == pytest.approx(np.sqrt(np.sum(w * rough ** 2) / w.sum()), rel=1e-12)
+
+
 def test_batched_surface_rms_equals_one_at_a_time():
     """The output's batched rigid fits: each surface's RMS equals :func:`surface_rms` (1e-12),
     a rigidly moved one is zero, a bent one is not."""
@@ -84,3 +100,23 @@ def test_batched_surface_rms_equals_one_at_a_time():
     want = [mt.surface_rms(*it) for it in items]
     assert got == pytest.approx(want, rel=1e-12, abs=1e-15)
     assert got[0] < 1e-13 and got[2] < 1e-13 and got[1] > 1e-6 and got[3] > 1e-6
+
+
+def test_compiled_quadrature_positions_equal_the_rule():
+    """The output path's stacked quadrature points (two rules, the second's coefficient rows
+    offset) equal :meth:`SurfaceRule.positions` of each at a deformed state, to 1e-15."""
+    from petalsim.fdst._metrics_numba import quadrature_positions_kernel
+    rng = np.random.default_rng(3)
+    rules, qs = [], []
+    for n in ((4, 4, 1.0), (6, 8, 1.3)):
+        mesh = fmesh.paraboloid_petal(F, RC, AP, n[0], n[1], 0, n[2])
+        el = KirchhoffShell(mesh, ps.Laminate.isotropic(E=1e9, nu=0.3, density=1.0, thickness=1e-3))
+        rules.append(el.surface_rule(4))
+        qs.append(el.q_ref + 1e-3 * rng.standard_normal(el.n_dof))
+    offset = qs[0].size // 3
+    shape = np.ascontiguousarray(np.vstack([r.shape for r in rules]))
+    ecoef = np.ascontiguousarray(np.vstack([rules[0].ecoef, rules[1].ecoef + offset]), dtype=np.int64)
+    out = np.empty((shape.shape[0] * shape.shape[1], 3))
+    quadrature_positions_kernel(np.concatenate(qs).reshape(-1, 3), ecoef, shape, out)
+    ref = np.vstack([r.positions(q) for r, q in zip(rules, qs)])
+    assert np.abs(out - ref).max() < 1e-15 * np.abs(ref).max() + 1e-15

@@ -113,14 +113,14 @@ def paraboloid_deviation(y: np.ndarray, focal_length: float) -> np.ndarray:
 def weighted_rms(d: np.ndarray, w: np.ndarray, xy: np.ndarray | None = None) -> float:
     """Area-weighted RMS of ``d (n,)``; with plan coordinates ``xy (n, 2)`` after removing the
     weighted least-squares piston + tip + tilt ``a + b x + c y`` (its 3 x 3 normal equations, in
-    coordinates about the weighted centroid, where they are well conditioned)."""
-    if xy is not None:
-        wsum = w.sum()
-        xc = xy - (w @ xy) / wsum
-        d = d - (w @ d) / wsum
-        G = (xc * w[:, None]).T
-        d = d - xc @ np.linalg.solve(G @ xc, G @ d)
-    return float(np.sqrt(np.sum(w * d * d) / np.sum(w)))
+    coordinates about the weighted centroid, where they are well conditioned; compiled, as the
+    output path evaluates it at every deployed frame)."""
+    from ._metrics_numba import weighted_rms_kernel
+    d = np.ascontiguousarray(d, dtype=float)
+    w = np.ascontiguousarray(w, dtype=float)
+    if xy is None:
+        return float(weighted_rms_kernel(d, w, np.zeros((1, 2)), False))
+    return float(weighted_rms_kernel(d, w, np.ascontiguousarray(xy, dtype=float), True))
 
 
 def frame_from_node(r: np.ndarray, r_u: np.ndarray, r_v: np.ndarray):

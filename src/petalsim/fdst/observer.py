@@ -7,6 +7,7 @@ import numpy as np
 
 from ..mbs.rotation import rotation_matrix
 from . import metrics as mt
+from ._metrics_numba import quadrature_positions_kernel
 from .names import SUBMIRRORS
 from .model import FdstModel
 from .optics import ApertureOptics
@@ -58,6 +59,13 @@ class FdstObserver:
                             np.vstack([r.normals.reshape(-1, 3) for r in self.rules]),
                             np.concatenate([r.weights.ravel() for r in self.rules]),
                             np.cumsum([0] + [r.weights.size for r in self.rules]).astype(np.int64))
+        # the rules' value rows and coefficient rows stacked over the sub-mirrors, the rows
+        # offset into their coordinates concatenated (C, A1..A8): one compiled pass per frame
+        n_coef = np.cumsum([0] + [el.n_dof // 3 for el in els])
+        self._position_stack = (
+            np.ascontiguousarray(np.vstack([r.shape for r in self.rules]), dtype=float),
+            np.ascontiguousarray(np.vstack([r.ecoef + n_coef[i] for i, r in enumerate(self.rules)]),
+                                 dtype=np.int64))
         self.q0_nodes = [geo.q0_node(k) for k in range(8)]
         self.jq0_nodes = [geo.jq0_node(k) for k in range(8)]
         # each petal's optical axis in its folded start: the deployed +z, folded with it
@@ -186,9 +194,11 @@ class FdstObserver:
 
     def surface_figures(self, q, angles, t_hub, R_hub) -> dict:
         """Per sub-mirror and whole-aperture surface RMS (area integrals at quadrature points)."""
-        pts = [rule.positions(self.coords(q, i)) for i, rule in enumerate(self.rules)]
         X, N, w_all, start = self._rule_stack
-        x_all = np.vstack(pts)
+        shape, ecoef = self._position_stack
+        qc = np.concatenate([self.coords(q, i) for i in range(len(self.rules))]).reshape(-1, 3)
+        x_all = np.empty((X.shape[0], 3))
+        quadrature_positions_kernel(qc, ecoef, shape, x_all)
         rms = mt.surface_rms_stacked(X, N, x_all, w_all, start)
         deployed = np.abs(angles) <= mt.DEPLOYED_TOLERANCE
         total = total_ptt = np.nan

@@ -56,6 +56,7 @@ class ApertureOptics:
         self.w = np.concatenate(w)
         self.zfit = ZernikeFit(self.xy[:, 0], self.xy[:, 1], self.w, self.radius, spec.n_zernike)
         self.ptt = _plane_projector(self.xy, self.w)
+        self._xy_centred = self.xy - (self.w @ self.xy) / self.w.sum()
         bounds = np.cumsum([0] + [len(p) for p in pts])
         self.segments = [slice(bounds[k], bounds[k + 1]) for k in range(1, len(pts))]
         self.segment_fits = [_plane_projector(self.xy[s], self.w[s]) for s in self.segments]
@@ -73,7 +74,7 @@ class ApertureOptics:
 
     def remove_ptt(self, d: np.ndarray) -> np.ndarray:
         c = self.ptt @ d
-        return d - c[0] - (self.xy - (self.w @ self.xy) / self.w.sum()) @ c[1:]
+        return d - c[0] - self._xy_centred @ c[1:]
 
     def __call__(self, y: np.ndarray) -> dict:
         en, ez = self.errors(y)
