@@ -25,6 +25,23 @@ import numpy as np
 from numba import njit
 
 
+@njit(cache=True, fastmath=False, nogil=True, error_model="numpy", inline="always")
+def _metric_point(g, Aref, e, q, Xr):  # pragma: no cover - compiled
+    """At point ``q`` of element ``e``, from ``g (5, 3)`` = (r_u, r_v, r_uu, r_vv, r_uv): the
+    metric change ``Xr[q] = (r_u.r_u, r_v.r_v, r_u.r_v) - Aref[e, q]``; returns ``|r_u x r_v|``
+    and the unit normal."""
+    r10, r11, r12 = g[0, 0], g[0, 1], g[0, 2]
+    r20, r21, r22 = g[1, 0], g[1, 1], g[1, 2]
+    a0 = r11 * r22 - r12 * r21
+    a1 = r12 * r20 - r10 * r22
+    a2 = r10 * r21 - r11 * r20
+    L = np.sqrt(a0 * a0 + a1 * a1 + a2 * a2)
+    Xr[q, 0] = (r10 * r10 + r11 * r11 + r12 * r12) - Aref[e, q, 0]
+    Xr[q, 1] = (r20 * r20 + r21 * r21 + r22 * r22) - Aref[e, q, 1]
+    Xr[q, 2] = (r10 * r20 + r11 * r21 + r12 * r22) - Aref[e, q, 2]
+    return L, a0 / L, a1 / L, a2 / L
+
+
 @njit(cache=True, fastmath=False, nogil=True, error_model="numpy")
 def shell_kernel(qc, vc, betas, elastic, ecoef, S, wdA, Tm, Aref, Bref, P, abd, tangent,
                  fe_out, data, scatter):  # pragma: no cover - compiled
@@ -83,18 +100,11 @@ def shell_kernel(qc, vc, betas, elastic, ecoef, S, wdA, Tm, Aref, Bref, P, abd, 
         # ---- pass 1: metric, curvature (and their rates) at every point
         for q in range(nq):
             g = G[5 * q:5 * q + 5]
+            L, n0, n1, n2 = _metric_point(g, Aref, e, q, Xr)
             r10, r11, r12 = g[0, 0], g[0, 1], g[0, 2]
             r20, r21, r22 = g[1, 0], g[1, 1], g[1, 2]
-            a0 = r11 * r22 - r12 * r21
-            a1 = r12 * r20 - r10 * r22
-            a2 = r10 * r21 - r11 * r20
-            L = np.sqrt(a0 * a0 + a1 * a1 + a2 * a2)
-            n0, n1, n2 = a0 / L, a1 / L, a2 / L
             Lq[q] = L
             Nq[q, 0], Nq[q, 1], Nq[q, 2] = n0, n1, n2
-            Xr[q, 0] = (r10 * r10 + r11 * r11 + r12 * r12) - Aref[e, q, 0]
-            Xr[q, 1] = (r20 * r20 + r21 * r21 + r22 * r22) - Aref[e, q, 1]
-            Xr[q, 2] = (r10 * r20 + r11 * r21 + r12 * r22) - Aref[e, q, 2]
             for m in range(3):
                 bq[q, m] = (g[2 + m, 0] * n0 + g[2 + m, 1] * n1 + g[2 + m, 2] * n2) - Bref[e, q, m]
             if damped:
@@ -375,16 +385,7 @@ def element_energy_kernel(qc, ecoef, S, wdA, Tm, Aref, Bref, P, abd, out):  # pr
         G = np.dot(S[e].reshape((nq * 5, 12)), xe)      # r_u, r_v, r_uu, r_vv, r_uv per point
         for q in range(nq):
             g = G[5 * q:5 * q + 5]
-            r10, r11, r12 = g[0, 0], g[0, 1], g[0, 2]
-            r20, r21, r22 = g[1, 0], g[1, 1], g[1, 2]
-            a0 = r11 * r22 - r12 * r21
-            a1 = r12 * r20 - r10 * r22
-            a2 = r10 * r21 - r11 * r20
-            L = np.sqrt(a0 * a0 + a1 * a1 + a2 * a2)
-            n0, n1, n2 = a0 / L, a1 / L, a2 / L
-            Xr[q, 0] = (r10 * r10 + r11 * r11 + r12 * r12) - Aref[e, q, 0]
-            Xr[q, 1] = (r20 * r20 + r21 * r21 + r22 * r22) - Aref[e, q, 1]
-            Xr[q, 2] = (r10 * r20 + r11 * r21 + r12 * r22) - Aref[e, q, 2]
+            L, n0, n1, n2 = _metric_point(g, Aref, e, q, Xr)
             for m in range(3):
                 bq[q, m] = (g[2 + m, 0] * n0 + g[2 + m, 1] * n1 + g[2 + m, 2] * n2) - Bref[e, q, m]
         Xb = np.dot(P[e], Xr)                            # assumed membrane metric change
