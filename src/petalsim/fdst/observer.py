@@ -206,9 +206,8 @@ class FdstObserver:
         self.aperture_points = None
         if deployed.all() and not any(self.m.geometry.flat_petals):   # a flat plate is no mirror
             y = (x_all - t_hub) @ R_hub                       # back into the ideal mirror's frame
-            w = w_all
             d = mt.paraboloid_deviation(y, self.focal_length)
-            total, total_ptt = mt.weighted_rms(d, w), mt.weighted_rms(d, w, y[:, :2])
+            total, total_ptt = mt.weighted_rms(d, w_all), mt.weighted_rms(d, w_all, y[:, :2])
             if self.optics_spec.enabled:
                 optics = self.optics(y)
                 self.aperture_points = y

@@ -562,12 +562,18 @@ class Assembly:
     @cached_property
     def _shell_stack(self):
         """The ANCF shells' coordinates ``idx``, block-diagonal mass matrix, gravity forces, mass
-        rows (:attr:`ShellBody.mass_rows`) and total mass."""
-        idx = np.concatenate([np.arange(sh.sl.start, sh.sl.stop) for sh in self.shells])
-        M = sp.block_diag([sh.M for sh in self.shells], format="csr")
+        rows (:attr:`ShellBody.mass_rows`) and total mass (the stacked shell group's own
+        ``idx``, ``M`` and ``fg`` where it exists: the same shells in the same order)."""
+        grp = self._shell_group
+        if grp is not None:
+            idx, M, fg = grp.idx, grp.M, grp.fg
+        else:
+            idx = np.concatenate([np.arange(sh.sl.start, sh.sl.stop) for sh in self.shells])
+            M = sp.block_diag([sh.M for sh in self.shells], format="csr")
+            fg = np.concatenate([sh.fg for sh in self.shells])
         W = np.hstack([sh.body.mass_rows for sh in self.shells])
         mass = sum(sh.body.mass_moment(np.zeros(sh.body.n))[0] for sh in self.shells)
-        return idx, M, np.concatenate([sh.fg for sh in self.shells]), W, mass
+        return idx, M, fg, W, mass
 
     def output(self, t, q, v, a, lam):
         T, V, P, L, com = self._mechanics(q, v, t)
