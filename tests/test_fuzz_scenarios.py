@@ -141,7 +141,7 @@ SPEC = {
     "mesh.petal_n_radial": F("int", None, 6, lo=1),
     "mesh.petal_n_circ": F("int", None, 8, lo=2),
     "mesh.petal_ratio": F("float", "1", 1.3, lo=1.0, hi=4.0),
-    "mesh.quadrature": F("int", None, 4, lo=2, hi=8),
+    "mesh.quadrature": F("int", None, 3, lo=3, hi=8),
     "mesh.membrane": F("choice", default="assumed", choices=("assumed", "compatible")),
     "mesh.membrane_stabilization": F("float", "1", 0.1, lo=0.0, hi=1.0, lo_open=True),
     "petals.<A1..A8>.fold": F("choice", choices=("forward", "backward")),
@@ -395,7 +395,7 @@ def valid_scenario(draw):
         if maybe():
             put(f"mesh.{key}", *quantity(pk, "1", 1.0, 4.0, edges=(1.0, 4.0)))
     if maybe():
-        put("mesh.quadrature", pk.integer(2, 8))
+        put("mesh.quadrature", pk.integer(3, 8))
     if maybe():
         put("mesh.membrane", pk.choice(SPEC["mesh.membrane"].choices))
     if maybe():

@@ -137,21 +137,50 @@ def test_affine_basis_nodality_and_parallelogram_equivalence():
     np.testing.assert_allclose(acm.shape(xi) @ T, val, atol=1e-12)
 
 
+@pytest.mark.parametrize("quadrature", ["full", 3])
 @pytest.mark.parametrize("membrane", ["assumed", "compatible"])
 @pytest.mark.parametrize("mesh_name", ["1x1", "16x1", "4x4", "petal 2x2", "O-grid 2x1"])
-def test_free_patch_has_exactly_the_six_rigid_modes(membrane, mesh_name):
+def test_free_patch_has_exactly_the_six_rigid_modes(membrane, mesh_name, quadrature):
     """No spurious zero-energy modes, also for the assumed membrane on a single element and on a
-    strip (without stabilization a 16 x 1 strip would have 57 in-plane mechanisms)."""
+    strip (without stabilization a 16 x 1 strip would have 57 in-plane mechanisms), with the
+    4 x 4 and the telescope's 3 x 3 Gauss points."""
     meshes = {"1x1": lambda: ps.mesh.rectangle(1.0, 1.0, 1, 1),
               "16x1": lambda: ps.mesh.rectangle(10.0, 1.0, 16, 1),
               "4x4": lambda: ps.mesh.rectangle(1.0, 1.0, 4, 4),
               "petal 2x2": lambda: fmesh.paraboloid_petal(1.0, 0.175, 0.5, 2, 2),
               "O-grid 2x1": lambda: fmesh.paraboloid_octagon_ring(1.0, 0.175, 0.03, 2, 1)}
     lam = ps.Laminate.isotropic(E=7e10, nu=0.3, density=2700.0, thickness=0.002)
-    el = KirchhoffShell(meshes[mesh_name](), lam, membrane=membrane)
+    el = KirchhoffShell(meshes[mesh_name](), lam, membrane=membrane, quadrature=quadrature)
     _, K = el.internal_force_and_tangent(el.q_ref)
     w = np.linalg.eigvalsh(K.toarray())
     assert int(np.sum(w < 1e-10 * w.max())) == 6
+
+
+def _free_frequencies(el, n):
+    """The ``n`` lowest free-free frequencies [Hz] of the element set (dense, generalized)."""
+    import scipy.linalg as sla
+    _, K = el.internal_force_and_tangent(el.q_ref)
+    w = sla.eigh(K.toarray(), el.mass_matrix.toarray(), eigvals_only=True, subset_by_index=[0, n - 1])
+    return np.sqrt(np.abs(w)) / (2.0 * np.pi)
+
+
+def test_three_point_rule_on_the_default_petal_mesh():
+    """The telescope's quadrature (scenario ``mesh.quadrature`` = 3): on petal A1's default mesh
+    (6 x 8 elements, the F-DST laminate) a free petal has its six rigid-body modes and its ten
+    lowest elastic frequencies within 0.1% of 6 x 6 Gauss points (the converged integral of the
+    same displacement field); 2 x 2, which the scenario refuses, has spurious modes there: an
+    elastic frequency a fifth of the lowest true one."""
+    from petalsim.fdst.model import build_laminate
+    sc = ps.Scenario()
+    g = sc.geometry
+    mesh = fmesh.paraboloid_petal(g.focal_length, 0.5 * g.center_circumdiameter, g.aperture_radius,
+                                  6, 8, 0, 1.3)
+    lam = build_laminate(sc)
+    f = {n: _free_frequencies(KirchhoffShell(mesh, lam, quadrature=n, stabilization=0.1), 16)
+         for n in (2, 3, 6)}
+    assert np.all(f[3][:6] < 1e-2) and f[3][6] > 50.0          # six rigid modes, then ~56 Hz
+    np.testing.assert_allclose(f[3][6:], f[6][6:], rtol=1e-3)
+    assert f[2][6] < 0.25 * f[6][6]
 
 
 def test_fibre_direction_follows_the_meridian_at_every_point():
