@@ -42,6 +42,42 @@ def _metric_point(g, Aref, e, q, Xr):  # pragma: no cover - compiled
     return L, a0 / L, a1 / L, a2 / L
 
 
+@njit(cache=True, fastmath=False, nogil=True, error_model="numpy", inline="always")
+def _rows3(A, B, out):  # pragma: no cover - compiled
+    """``out (m, 3) = A (m, k) B (k, 3)``: the force path's small products as loops (at these
+    sizes a BLAS call costs about twice the arithmetic: 0.54 against 0.28 us for 45 x 12 x 3)."""
+    m, k = A.shape
+    for i in range(m):
+        a0 = 0.0
+        a1 = 0.0
+        a2 = 0.0
+        for j in range(k):
+            s = A[i, j]
+            a0 += s * B[j, 0]
+            a1 += s * B[j, 1]
+            a2 += s * B[j, 2]
+        out[i, 0] = a0
+        out[i, 1] = a1
+        out[i, 2] = a2
+
+
+@njit(cache=True, fastmath=False, nogil=True, error_model="numpy", inline="always")
+def _trans_rows3(A, B, out):  # pragma: no cover - compiled
+    """``out (m, 3) = A (k, m)^T B (k, 3)`` (see :func:`_rows3`)."""
+    k, m = A.shape
+    for i in range(m):
+        out[i, 0] = 0.0
+        out[i, 1] = 0.0
+        out[i, 2] = 0.0
+    for j in range(k):
+        b0, b1, b2 = B[j, 0], B[j, 1], B[j, 2]
+        for i in range(m):
+            s = A[j, i]
+            out[i, 0] += s * b0
+            out[i, 1] += s * b1
+            out[i, 2] += s * b2
+
+
 @njit(cache=True, fastmath=False, nogil=True, error_model="numpy")
 def shell_kernel(qc, vc, betas, elastic, ecoef, S, wdA, Tm, Aref, Bref, P, abd, tangent,
                  fe_out, data, scatter):  # pragma: no cover - compiled
@@ -59,6 +95,11 @@ def shell_kernel(qc, vc, betas, elastic, ecoef, S, wdA, Tm, Aref, Bref, P, abd, 
     ve = np.empty((12, 3))
     FG = np.empty((nq * 5, 3))
     fe = np.empty((12, 3))
+    G_ = np.empty((nq * 5, 3))
+    GV_ = np.empty((nq * 5, 3))
+    Xb_ = np.empty((nq, 3))
+    Xdb_ = np.empty((nq, 3))
+    NPh = np.empty((nq, 3))
     Xr = np.empty((nq, 3))
     Xd = np.empty((nq, 3))
     bq = np.empty((nq, 3))
@@ -92,9 +133,11 @@ def shell_kernel(qc, vc, betas, elastic, ecoef, S, wdA, Tm, Aref, Bref, P, abd, 
                 if damped:
                     ve[k, c] = vc[node, c]
         S2 = S[e].reshape((nq * 5, 12))
-        G = np.dot(S2, ce)                               # r_u, r_v, r_uu, r_vv, r_uv per point
+        G = G_
+        _rows3(S2, ce, G)                                # r_u, r_v, r_uu, r_vv, r_uv per point
         if damped:
-            GV = np.dot(S2, ve)
+            GV = GV_
+            _rows3(S2, ve, GV)
         else:
             GV = G
         # ---- pass 1: metric, curvature (and their rates) at every point
@@ -123,9 +166,11 @@ def shell_kernel(qc, vc, betas, elastic, ecoef, S, wdA, Tm, Aref, Bref, P, abd, 
                 for m in range(3):
                     bdq[q, m] = (gv[2 + m, 0] * n0 + gv[2 + m, 1] * n1 + gv[2 + m, 2] * n2
                                  + g[2 + m, 0] * nd0 + g[2 + m, 1] * nd1 + g[2 + m, 2] * nd2)
-        Xb = np.dot(P[e], Xr)                            # assumed membrane metric change
+        Xb = Xb_
+        _rows3(P[e], Xr, Xb)                             # assumed membrane metric change
         if damped:
-            Xdb = np.dot(P[e], Xd)
+            Xdb = Xdb_
+            _rows3(P[e], Xd, Xdb)
         else:
             Xdb = Xr
         # ---- pass 2: strains, resultants, force weights
@@ -149,7 +194,7 @@ def shell_kernel(qc, vc, betas, elastic, ecoef, S, wdA, Tm, Aref, Bref, P, abd, 
             for j in range(3):
                 NP[q, j] = 0.5 * (Tm[e, q, 0, j] * sig[0] + Tm[e, q, 1, j] * sig[1] + Tm[e, q, 2, j] * sig[2])
                 MP[q, j] = -(Tm[e, q, 0, j] * sig[3] + Tm[e, q, 1, j] * sig[4] + Tm[e, q, 2, j] * sig[5])
-        NPh = np.dot(P[e], NP)                           # membrane weights of the pointwise X
+        _rows3(P[e], NP, NPh)                            # membrane weights of the pointwise X
         # ---- pass 3: force rows (and tangent rows) per point
         for q in range(nq):
             g = G[5 * q:5 * q + 5]
@@ -298,7 +343,7 @@ def shell_kernel(qc, vc, betas, elastic, ecoef, S, wdA, Tm, Aref, Bref, P, abd, 
                     o = drow[12 * a:12 * a + 12]
                     for k in range(n12):
                         o[k] += pn * mu[k]
-        fe[:, :] = np.dot(S2.T, FG)
+        _trans_rows3(S2, FG, fe)
         for k in range(12):
             for c in range(3):
                 fe_out[e, 3 * k + c] += fe[k, c]
@@ -377,18 +422,20 @@ def element_energy_kernel(qc, ecoef, S, wdA, Tm, Aref, Bref, P, abd, out):  # pr
     bq = np.empty((nq, 3))
     e6 = np.empty(6)
     xe = np.empty((12, 3))
+    G = np.empty((nq * 5, 3))
+    Xb = np.empty((nq, 3))
     for e in range(n_el):
         U = 0.0
         for k in range(12):                 # the element's coefficients, gathered once
             for c in range(3):
                 xe[k, c] = qc[ecoef[e, k], c]
-        G = np.dot(S[e].reshape((nq * 5, 12)), xe)      # r_u, r_v, r_uu, r_vv, r_uv per point
+        _rows3(S[e].reshape((nq * 5, 12)), xe, G)        # r_u, r_v, r_uu, r_vv, r_uv per point
         for q in range(nq):
             g = G[5 * q:5 * q + 5]
             L, n0, n1, n2 = _metric_point(g, Aref, e, q, Xr)
             for m in range(3):
                 bq[q, m] = (g[2 + m, 0] * n0 + g[2 + m, 1] * n1 + g[2 + m, 2] * n2) - Bref[e, q, m]
-        Xb = np.dot(P[e], Xr)                            # assumed membrane metric change
+        _rows3(P[e], Xr, Xb)                             # assumed membrane metric change
         for q in range(nq):
             for i in range(3):
                 t0, t1, t2 = Tm[e, q, i, 0], Tm[e, q, i, 1], Tm[e, q, i, 2]
