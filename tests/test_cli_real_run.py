@@ -48,6 +48,7 @@ quadrature = 3
 [simulation]
 t_end = {T_END}
 dt = {DT}
+reproducible = true
 [output]
 every = {EVERY}
 vtu_every = {VTU_EVERY}
@@ -212,16 +213,16 @@ def test_rerun_into_the_same_folder_needs_force(real_run, tmp_path):
     assert len(stderr.splitlines()) == 1 and "--force" in stderr and str(out) in stderr
     assert results.read_bytes() == before and results.stat().st_mtime_ns == mtime
     assert sorted(p.relative_to(out) for p in out.rglob("*")) == listing
-    # with --force the run replaces them: the same results (not bit for bit: a rerun differs
-    # by ~1e-9 relative, round-off of the parallel assembly; 1e-6 of each quantity's peak here)
+    # with --force the run replaces them: the same results, bit for bit (simulation.reproducible:
+    # with the Newton reuse timed, the machine's load moved a step cut on this coarse mesh and
+    # a rerun differed by 0.1% of Q0)
     rc, stdout, stderr = run_cli("run", real_run.scenario, "--out", out, "--force")
     assert rc == 0, stderr
     assert _summary(stdout)[0].startswith("petalsim: completed: reached t_end = 0.08 s")
     again = ps.open_results(results)
     assert again.attrs["status"] == "completed"
     for name in ("opening_angle", "q0_deformation", "pointing_deviation", "surface_rms"):
-        ref = real_run.ds[name].values
-        np.testing.assert_allclose(again[name].values, ref, rtol=0, atol=1e-6 * np.nanmax(np.abs(ref)), err_msg=name)
+        np.testing.assert_array_equal(again[name].values, real_run.ds[name].values, err_msg=name)
     assert len(list((out / "vtu").glob("mirror_*.vtu"))) == 6
 
 

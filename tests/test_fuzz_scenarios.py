@@ -164,6 +164,7 @@ SPEC = {
     "simulation.step_control": F("choice", default="fixed", choices=("fixed", "adaptive")),
     "simulation.tolerance": F("float", "1", 1e-6, **POS),
     "simulation.linear_solver": F("choice", default="auto", choices=("auto", "superlu", "pardiso")),
+    "simulation.reproducible": F("bool", default=False),
     "output.every": F("int", None, 10, lo=1),
     "output.vtu_every": F("int", None, 5, lo=0),
     "output.plots": F("bool", default=True),

@@ -212,7 +212,8 @@ def test_telescope_iteration_matrix_is_symmetric(monkeypatch):
     deployment (every body moving) is symmetric to round-off (the shells' tangent is symmetrized
     exactly, the constraint rows and columns have one scale; the rigid bodies' gyroscopic terms
     at these rates are below 1e-14 of the largest entry), so PARDISO may factorize it as
-    ``L D L^T``; a hybrid-coordinate petal's gyroscopic coupling makes it nonsymmetric."""
+    ``L D L^T``; a hybrid-coordinate petal's gyroscopic coupling makes it nonsymmetric once the
+    petal moves."""
     from petalsim.fdst.run import build_checked
     from petalsim.solvers import generalized_alpha
     sc = ps.get_preset("all-petals").updated(COARSE)
@@ -230,8 +231,11 @@ def test_telescope_iteration_matrix_is_symmetric(monkeypatch):
                                              NewtonOptions(linear_solver="superlu", factorization_cost=1.0))
         assert integ.run(p.q0, p.v0, 0.2, 2e-3, 100).status.success
         assert len(made) >= 4
-        seen[name] = set(made[2:])            # (the initial conditions' two: mass matrices)
-    assert seen == {"ancf": {True}, "hcm": {False}}
+        seen[name] = made[2:]                 # (the initial conditions' two: mass matrices)
+    assert set(seen["ancf"]) == {True}
+    # the hybrid petal's first Newton matrix is at rest (no gyroscopic coupling yet): symmetric
+    # to round-off or not; once the petal moves, never
+    assert set(seen["hcm"][1:]) == {False}
 
 
 def test_linear_solver_names_are_checked(monkeypatch):

@@ -81,6 +81,11 @@ class RunSummary:
     modal_seconds: float = 0.0
 
 
+#: a factorization's cost in Newton iterations for ``simulation.reproducible`` runs
+#: (:class:`NewtonOptions` ``factorization_cost``)
+REPRODUCIBLE_COST = 30.0
+
+
 def run_scenario(scenario, *, on_output=None, should_stop=None, newton: NewtonOptions | None = None,
                  model=None) -> RunSummary:
     """Build (unless ``model``, from :func:`build_checked`, is given) and integrate ``scenario``;
@@ -92,7 +97,8 @@ def run_scenario(scenario, *, on_output=None, should_stop=None, newton: NewtonOp
     obs = FdstObserver(model)
     sim, out = scenario.simulation, scenario.output
     control = StepControl(sim.tolerance) if sim.step_control == "adaptive" else None
-    newton = newton or NewtonOptions(linear_solver=sim.linear_solver)
+    newton = newton or NewtonOptions(linear_solver=sim.linear_solver,
+                                     factorization_cost=REPRODUCIBLE_COST if sim.reproducible else None)
     integ = Integrator(problem, GeneralizedAlpha(sim.rho_inf), newton, control)
     n_frames = [0]
     last = {}

@@ -76,9 +76,10 @@ ANCF shell slopes are weighted at ``L / l`` instead of 1 (``l`` the size of the 
 at the node: a slope increment ``ds`` moves the element's points by ~``0.15 l ds``), so they are
 held to their positions' accuracy (``petalsim.mbs.assembly.Assembly._newton_scale``). In an
 error-controlled run ``tol`` and ``phi_tol`` are no tighter than
-``StepControl.newton_fraction`` (1e-3) times the step tolerance: the all-petals deployment at a
+``StepControl.newton_fraction`` (1e-2) times the step tolerance: the all-petals deployment at a
 step tolerance of 1e-6 converged each step to 1e-10 while allowing 1e-6 of local error; at 1e-9
-it takes 918 Newton iterations and 32 factorizations instead of 1108 and 45.
+it takes 918 Newton iterations and 32 factorizations instead of 1108 and 45, and at 1e-8 3% fewer
+again (the elastic-hinge deployment 8% fewer), the response the same to 1e-4 of its peak.
 
 rho_inf = 1: the index-3 scheme without numerical dissipation is unstable on constrained
 systems (Cardona and Geradin 1989): the velocity error normal to the constraints alternates in
