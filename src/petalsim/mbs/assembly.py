@@ -35,7 +35,7 @@ from .constraints import AngleConstraint, Attachment, Normalization, _attachment
 from .forces import TorsionalSpringDamper
 from .joints import Revolute, RevoluteBatch
 from .pattern import SparsePattern
-from .rotation import rigid_fits, rotate_hessian_tensor
+from .rotation import rotate_hessian_tensor
 from .shell_group import ShellBlock, ShellGroup
 from ..threads import run_balanced
 
@@ -468,11 +468,19 @@ class Assembly:
 
     # ------------------------------------------------------------------ co-rotated factors
     def corotation_reference(self, q):
-        """Every shell's node positions ``(n_nodes, 3)`` at ``q`` (where the Newton matrix was
-        factorized), for :meth:`corotations`; ``None`` without shells."""
+        """The shells' node positions, stacked ``(n_nodes, 3)``, at ``q`` (where the Newton
+        matrix was factorized), for :meth:`corotations`; ``None`` without shells."""
         if not self.shells:
             return None
-        return [q[sh.pos_idx] for sh in self.shells]
+        return q[self._corotation_index[0]]
+
+    @cached_property
+    def _corotation_index(self):
+        """The shells' node position coordinates stacked ``(n_nodes, 3)``, and where each shell's
+        rows start (``(n_shells + 1,)``)."""
+        rows = np.concatenate([sh.pos_idx for sh in self.shells]).astype(np.int64)
+        start = np.concatenate([[0], np.cumsum([len(sh.pos_idx) for sh in self.shells])])
+        return rows, start.astype(np.int64)
 
     def translation_rows(self) -> np.ndarray:
         """``(3, n_pos)`` coordinates that a common translation along x, y, z moves by one (every
@@ -487,7 +495,10 @@ class Assembly:
         """``[(sl, R (3, 3))]``: each shell's coordinates (a slice of 3-vectors: positions and
         slopes) and the rotation of its nodes from ``ref`` to ``q`` (least-squares rigid fit,
         Kabsch)."""
-        R, _ = rigid_fits([(X, q[sh.pos_idx], np.ones(len(X))) for sh, X in zip(self.shells, ref)])
+        from ._corotation_numba import rigid_rotations_kernel
+        rows, start = self._corotation_index
+        R = np.empty((len(self.shells), 3, 3))
+        rigid_rotations_kernel(ref, q[rows], start, R)
         return [(sh.sl, R[i]) for i, sh in enumerate(self.shells)]
 
     # ------------------------------------------------------------------ diagnostics
