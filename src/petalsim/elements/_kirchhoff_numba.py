@@ -62,29 +62,50 @@ def _rows3(A, B, out):  # pragma: no cover - compiled
 
 
 @njit(cache=True, fastmath=False, nogil=True, error_model="numpy", inline="always")
-def _trans_rows3(A, B, out):  # pragma: no cover - compiled
-    """``out (m, 3) = A (k, m)^T B (k, 3)`` (see :func:`_rows3`)."""
-    k, m = A.shape
-    for i in range(m):
-        out[i, 0] = 0.0
-        out[i, 1] = 0.0
-        out[i, 2] = 0.0
+def _rows3_t(AT, B, out, OT):  # pragma: no cover - compiled
+    """``out (m, 3) = A B`` from ``AT (k, m) = A^T`` and ``B (k, 3)``, through ``OT (3, m)``:
+    the loop over ``m`` runs along contiguous memory (vectorized: 0.18 against 0.29 us for
+    45 x 12 x 3)."""
+    k, m = AT.shape
+    for c in range(3):
+        for i in range(m):
+            OT[c, i] = 0.0
     for j in range(k):
         b0, b1, b2 = B[j, 0], B[j, 1], B[j, 2]
+        row = AT[j]
         for i in range(m):
-            s = A[j, i]
-            out[i, 0] += s * b0
-            out[i, 1] += s * b1
-            out[i, 2] += s * b2
+            s = row[i]
+            OT[0, i] += s * b0
+            OT[1, i] += s * b1
+            OT[2, i] += s * b2
+    for i in range(m):
+        out[i, 0] = OT[0, i]
+        out[i, 1] = OT[1, i]
+        out[i, 2] = OT[2, i]
+
+
+@njit(cache=True, fastmath={"reassoc", "contract"}, nogil=True, error_model="numpy")
+def _dots3(AT, BT, out):  # pragma: no cover - compiled
+    """``out (m, 3) = A^T B`` from ``AT (m, k)`` and ``BT (3, k) = B^T``: contiguous dot
+    products, reassociated so that they vectorize (0.15 against 0.37 us for 45 x 12 x 3; the
+    sums differ from the sequential ones by round-off only)."""
+    m, k = AT.shape
+    for i in range(m):
+        for c in range(3):
+            acc = 0.0
+            for j in range(k):
+                acc += AT[i, j] * BT[c, j]
+            out[i, c] = acc
 
 
 @njit(cache=True, fastmath=False, nogil=True, error_model="numpy")
-def shell_kernel(qc, vc, betas, elastic, ecoef, S, wdA, Tm, Aref, Bref, P, abd, tangent,
+def shell_kernel(qc, vc, betas, elastic, ecoef, S, ST, wdA, Tm, Aref, Bref, P, abd, tangent,
                  fe_out, data, scatter):  # pragma: no cover - compiled
     """Add element forces to ``fe_out (n_el, 36)`` (edofs order) and, if ``tangent``, the element
     tangents to ``data[scatter[e, 36 i + j]]`` (``i, j`` in edofs order, ``3 k + c``).
 
-    ``qc``/``vc (n_coef, 3)``: coefficient vectors of the coordinates and velocities; ``betas
+    ``ST (n_el, 12, 5 n_qp)``: ``S`` with each element's rows transposed (the layout of the force
+    path's products). ``qc``/``vc (n_coef, 3)``: coefficient vectors of the coordinates and velocities; ``betas
     (n_el,)`` Kelvin-Voigt coefficients [s] (0: undamped); ``elastic`` 1.0 or 0.0 (damping force
     alone). The tangent is the elastic one (pass ``betas = 0`` with ``tangent``).
     """
@@ -93,7 +114,8 @@ def shell_kernel(qc, vc, betas, elastic, ecoef, S, wdA, Tm, Aref, Bref, P, abd, 
     n36 = fe_out.shape[1]
     ce = np.empty((12, 3))
     ve = np.empty((12, 3))
-    FG = np.empty((nq * 5, 3))
+    FGT = np.empty((3, nq * 5))       # force weights, (c, 5 q + d)
+    GT = np.empty((3, nq * 5))
     fe = np.empty((12, 3))
     G_ = np.empty((nq * 5, 3))
     GV_ = np.empty((nq * 5, 3))
@@ -132,12 +154,11 @@ def shell_kernel(qc, vc, betas, elastic, ecoef, S, wdA, Tm, Aref, Bref, P, abd, 
                 ce[k, c] = qc[node, c]
                 if damped:
                     ve[k, c] = vc[node, c]
-        S2 = S[e].reshape((nq * 5, 12))
         G = G_
-        _rows3(S2, ce, G)                                # r_u, r_v, r_uu, r_vv, r_uv per point
+        _rows3_t(ST[e], ce, G, GT)                       # r_u, r_v, r_uu, r_vv, r_uv per point
         if damped:
             GV = GV_
-            _rows3(S2, ve, GV)
+            _rows3_t(ST[e], ve, GV, GT)
         else:
             GV = G
         # ---- pass 1: metric, curvature (and their rates) at every point
@@ -212,22 +233,22 @@ def shell_kernel(qc, vc, betas, elastic, ecoef, S, wdA, Tm, Aref, Bref, P, abd, 
             rh0 = (cv0 - nc * n0) / L
             rh1 = (cv1 - nc * n1) / L
             rh2 = (cv2 - nc * n2) / L
-            fg = FG[5 * q:5 * q + 5]
-            fg[0, 0] = w * (2 * np0 * r10 + np2 * r20 + (r21 * rh2 - r22 * rh1))
-            fg[0, 1] = w * (2 * np0 * r11 + np2 * r21 + (r22 * rh0 - r20 * rh2))
-            fg[0, 2] = w * (2 * np0 * r12 + np2 * r22 + (r20 * rh1 - r21 * rh0))
-            fg[1, 0] = w * (2 * np1 * r20 + np2 * r10 + (rh1 * r12 - rh2 * r11))
-            fg[1, 1] = w * (2 * np1 * r21 + np2 * r11 + (rh2 * r10 - rh0 * r12))
-            fg[1, 2] = w * (2 * np1 * r22 + np2 * r12 + (rh0 * r11 - rh1 * r10))
-            fg[2, 0] = (w * mp0) * n0
-            fg[2, 1] = (w * mp0) * n1
-            fg[2, 2] = (w * mp0) * n2
-            fg[3, 0] = (w * mp1) * n0
-            fg[3, 1] = (w * mp1) * n1
-            fg[3, 2] = (w * mp1) * n2
-            fg[4, 0] = (w * mp2) * n0
-            fg[4, 1] = (w * mp2) * n1
-            fg[4, 2] = (w * mp2) * n2
+            o5 = 5 * q
+            FGT[0, o5 + 0] = w * (2 * np0 * r10 + np2 * r20 + (r21 * rh2 - r22 * rh1))
+            FGT[1, o5 + 0] = w * (2 * np0 * r11 + np2 * r21 + (r22 * rh0 - r20 * rh2))
+            FGT[2, o5 + 0] = w * (2 * np0 * r12 + np2 * r22 + (r20 * rh1 - r21 * rh0))
+            FGT[0, o5 + 1] = w * (2 * np1 * r20 + np2 * r10 + (rh1 * r12 - rh2 * r11))
+            FGT[1, o5 + 1] = w * (2 * np1 * r21 + np2 * r11 + (rh2 * r10 - rh0 * r12))
+            FGT[2, o5 + 1] = w * (2 * np1 * r22 + np2 * r12 + (rh0 * r11 - rh1 * r10))
+            FGT[0, o5 + 2] = (w * mp0) * n0
+            FGT[1, o5 + 2] = (w * mp0) * n1
+            FGT[2, o5 + 2] = (w * mp0) * n2
+            FGT[0, o5 + 3] = (w * mp1) * n0
+            FGT[1, o5 + 3] = (w * mp1) * n1
+            FGT[2, o5 + 3] = (w * mp1) * n2
+            FGT[0, o5 + 4] = (w * mp2) * n0
+            FGT[1, o5 + 4] = (w * mp2) * n1
+            FGT[2, o5 + 4] = (w * mp2) * n2
             if not tangent:
                 continue
 
@@ -343,7 +364,7 @@ def shell_kernel(qc, vc, betas, elastic, ecoef, S, wdA, Tm, Aref, Bref, P, abd, 
                     o = drow[12 * a:12 * a + 12]
                     for k in range(n12):
                         o[k] += pn * mu[k]
-        _trans_rows3(S2, FG, fe)
+        _dots3(ST[e], FGT, fe)
         for k in range(12):
             for c in range(3):
                 fe_out[e, 3 * k + c] += fe[k, c]

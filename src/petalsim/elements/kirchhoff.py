@@ -226,6 +226,8 @@ class KirchhoffShell:
                              "(quads must be counter-clockwise)")
         S = self.basis.rows_at(self.basis.local(x), acm.ROWS[1:])            # (n_el, nq, 5, 12)
         self.S = np.ascontiguousarray(S)
+        # each element's rows transposed, (n_el, 12, 5 n_qp): the compiled force path's layout
+        self.ST = np.ascontiguousarray(self.S.reshape(S.shape[0], -1, S.shape[-1]).transpose(0, 2, 1))
         g = np.einsum("eqdk,ekc->eqdc", S, self.q_ref.reshape(-1, 3)[self.ecoef])
         R1, R2 = g[..., 0, :], g[..., 1, :]
         a = np.cross(R1, R2)
@@ -351,7 +353,7 @@ class KirchhoffShell:
         kernel, w_el = _numba_kernel(), 1.0 if elastic else 0.0
 
         def run(a, b, data, scatter):          # elements a..b-1 (the kernel releases the GIL)
-            kernel(qc, vc, betas[a:b], w_el, self.ecoef[a:b], self.S[a:b], self.wdA[a:b],
+            kernel(qc, vc, betas[a:b], w_el, self.ecoef[a:b], self.S[a:b], self.ST[a:b], self.wdA[a:b],
                    self.Tm[a:b], self.A[a:b], self.B[a:b], self.P[a:b], self._abd[a:b], tangent,
                    fe[a:b], data, scatter)
         if not tangent:

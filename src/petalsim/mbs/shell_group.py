@@ -99,8 +99,8 @@ class ShellGroup:
         co = np.concatenate([[0], np.cumsum(ncoef)])
         self.ecoef = np.ascontiguousarray(np.concatenate([el.ecoef + co[i] for i, el in enumerate(els)]))
         cat = lambda name: np.ascontiguousarray(np.concatenate([getattr(el, name) for el in els]))
-        self.S, self.wdA, self.Tm, self.A, self.B, self.P, self.abd = (
-            cat(a) for a in ("S", "wdA", "Tm", "A", "B", "P", "_abd"))
+        self.S, self.ST, self.wdA, self.Tm, self.A, self.B, self.P, self.abd = (
+            cat(a) for a in ("S", "ST", "wdA", "Tm", "A", "B", "P", "_abd"))
         self.betas = np.concatenate([np.full(el.mesh.n_elements, sh.beta) for sh, el in zip(shells, els)])
         self.zero_betas = np.zeros_like(self.betas)
         self.element_shell = np.repeat(np.arange(len(shells)), [el.mesh.n_elements for el in els])
@@ -118,7 +118,7 @@ class ShellGroup:
         fe = np.zeros((self.ecoef.shape[0], 36))
 
         def chunk(a, b):               # elements a..b-1; the kernel releases the GIL
-            self.kernel(qc, vc, betas[a:b], 1.0, self.ecoef[a:b], self.S[a:b], self.wdA[a:b],
+            self.kernel(qc, vc, betas[a:b], 1.0, self.ecoef[a:b], self.S[a:b], self.ST[a:b], self.wdA[a:b],
                         self.Tm[a:b], self.A[a:b], self.B[a:b], self.P[a:b], self.abd[a:b], False,
                         fe[a:b], self._data0, self._scatter0)
         map_chunks(chunk, fe.shape[0])
