@@ -181,6 +181,10 @@ class Revolute(DenseConstraint):
         cx, res = self._fast_cache
         if cx is not None and np.array_equal(cx, x):
             return res[2:] if angle else res[:2]
+        if self._fa and self._fb:
+            res = self._framed_first_compiled(x)
+            self._fast_cache = (x.copy(), res)
+            return res[2:] if angle else res[:2]
         sa, sb = self.sa, self.sb
         n = self.n_loc
         Va, Ja = self._side_vectors(x, sa, self._Ta, self._va, self._fa)
@@ -221,6 +225,25 @@ class Revolute(DenseConstraint):
         res = (val, jac, math.atan2(S, C), g)
         self._fast_cache = (x.copy(), res)
         return res[2:] if angle else res[:2]
+
+    def _framed_first_compiled(self, x):
+        """:meth:`_framed_first` of a joint between two rigid bodies by :class:`RevoluteBatch`'s
+        compiled closed form on this joint alone (the same functions: its NumPy calls cost
+        ~80 us, and a spring on the hinge asks for the angle at every residual)."""
+        one = getattr(self, "_one", None)
+        if one is None:
+            ia = (self.sa.off + np.arange(7, dtype=np.int64))[None, :]
+            ib = (self.sb.off + np.arange(7, dtype=np.int64))[None, :]
+            one = self._one = (ia, ib, np.ascontiguousarray(self._Ta.reshape(1, -1, 4)),
+                               np.ascontiguousarray(self._Tb.reshape(1, -1, 4)), np.zeros(1))
+        ia, ib, Ta, Tb, zero = one
+        val, jac14, raw, g14 = np.empty((1, 5)), np.zeros((1, 5, 14)), np.empty(1), np.zeros((1, 14))
+        _revolute_kernel()(np.ascontiguousarray(x, dtype=float), ia, ib, Ta, Tb, zero, val, jac14, raw, g14)
+        n = self.n_loc
+        jac, g = np.zeros((5, n)), np.zeros(n)
+        jac[:, ia[0]], jac[:, ib[0]] = jac14[0, :, :7], jac14[0, :, 7:]
+        g[ia[0]], g[ib[0]] = g14[0, :7], g14[0, 7:]
+        return val[0], jac, float(raw[0]), g
 
     def quad_terms(self, x, xd, t):
         if self.mode != "framed":
