@@ -77,15 +77,17 @@ def test_pardiso_runs_match_superlu_to_1e10():
 @needs_pardiso
 def test_telescope_by_pardiso_matches_superlu_and_one_thread():
     """The elastic-hinge telescope, coarse mesh, 30 ms: opening angle and deformations by
-    PARDISO on all cores, PARDISO on one thread and SuperLU agree to 1e-10 of their peaks (the
-    default Newton tolerance)."""
+    PARDISO on all cores, PARDISO on one thread and SuperLU agree to 1e-10 of their peaks, the
+    Newton tolerance 1e-12 so that the solvers and not the tolerance are compared (at the
+    default 1e-10 two converged runs may differ by about the tolerance: 1.4e-10 was seen)."""
     sc = ps.get_preset("elastic-hinge").updated(COARSE)
-    ref = history(sc, None, "superlu")
+    ref = history(sc, None, "superlu", tol=1e-12)
     peak = np.abs(ref).max(axis=0)
     assert peak[0] > 1e-3                                    # the petal moved
-    for other in (history(sc, None, "pardiso"), history(sc, 1, "pardiso")):
-        # (columns that stay at round-off, ~4e-16, are compared to 1e-10 of 1e-5)
-        assert np.all(np.abs(other - ref).max(axis=0) <= 1e-10 * np.maximum(peak, 1e-5))
+    for other in (history(sc, None, "pardiso", tol=1e-12), history(sc, 1, "pardiso", tol=1e-12)):
+        # (columns that stay at round-off, the held petals' angles of ~4e-16 rad, are compared
+        # to 1e-10 of 1e-4: 1e-14, where they differ by ~9e-16)
+        assert np.all(np.abs(other - ref).max(axis=0) <= 1e-10 * np.maximum(peak, 1e-4))
 
 
 def _saddle_point(n=200, m=30, seed=4):

@@ -14,13 +14,15 @@ COARSE = {"mesh": {"center_n": 4, "center_n_radial": 1, "petal_n_radial": 2, "pe
           "simulation": {"t_end": 0.03}, "output": {"every": 1, "vtu_every": 0, "plots": False}}
 
 
-def history(sc, n_threads, solver="superlu"):
+def history(sc, n_threads, solver="superlu", tol=None):
     """Opening angle, Q0 and JQ0 at every output of ``sc`` on ``n_threads`` threads (``None``:
-    the default), the Newton decisions counting work."""
+    the default), the Newton decisions counting work (``tol``: the Newton tolerance, if not the
+    default)."""
     rows = []
     threads.set_threads(n_threads)
+    extra = {} if tol is None else {"tol": tol}
     try:
-        res = run_scenario(sc, newton=NewtonOptions(factorization_cost=30.0, linear_solver=solver),
+        res = run_scenario(sc, newton=NewtonOptions(factorization_cost=30.0, linear_solver=solver, **extra),
                            on_output=lambda f: rows.append(np.concatenate(
                                [np.ravel(f.values[k]) for k in ("opening_angle", "q0_deformation",
                                                                  "jq0_deformation")])))
