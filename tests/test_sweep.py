@@ -18,6 +18,7 @@ from petalsim.sweep import compute_metrics, load_sweep, run_point, settling_time
 TINY = {
     "mesh.center_n": 4, "mesh.center_n_radial": 1, "mesh.petal_n_radial": 1, "mesh.petal_n_circ": 4,
     "simulation.t_end": "0.02 s", "simulation.dt": "1 ms", "output.every": 1,
+    "simulation.reproducible": True,
 }
 
 
@@ -35,9 +36,10 @@ def write_sweep(path, axes, set_=None, extra=""):
     return path
 
 
-# Runs are not bit-reproducible across processes: the same scenario run twice in fresh processes
-# (or after a TOML round trip in one process) differs by up to ~2e-8 relative in the peaks
-# (memory-layout dependent roundoff). Sweep and serial runs are compared to 1e-6 relative.
+# The points run with simulation.reproducible: with the Newton reuse decided by measured time the
+# machine's load can move a step cut between a sweep's run and the serial one (a surface RMS peak
+# differed by 1.1e-6 relative once). Counted reuse leaves the solver's round-off (PARDISO's
+# reproducible mode is per thread count, and workers may use another): compared to 1e-6 relative.
 RTOL = 1e-6
 
 

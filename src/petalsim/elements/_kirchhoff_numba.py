@@ -16,7 +16,8 @@ small fixed-size arrays that stay in cache. Per element:
    ``K = B^T (D B)`` (one BLAS product) plus ``M kron I3`` (membrane forces) and the ``[rho]x``
    coupling of ``r_u, r_v``, symmetrized exactly and added into the CSR data.
 
-``fastmath=False``: results agree with the reference to round-off (tests). ``error_model=
+``fastmath=False`` but for the reassociated dot products of ``S^T F`` (:func:`_dots3`): results
+agree with the reference to round-off (tests). ``error_model=
 "numpy"``: a degenerate configuration gives inf/nan, which a Newton solver treats as divergence.
 """
 from __future__ import annotations
@@ -44,8 +45,9 @@ def _metric_point(g, Aref, e, q, Xr):  # pragma: no cover - compiled
 
 @njit(cache=True, fastmath=False, nogil=True, error_model="numpy", inline="always")
 def _rows3(A, B, out):  # pragma: no cover - compiled
-    """``out (m, 3) = A (m, k) B (k, 3)``: the force path's small products as loops (at these
-    sizes a BLAS call costs about twice the arithmetic: 0.54 against 0.28 us for 45 x 12 x 3)."""
+    """``out (m, 3) = A (m, k) B (k, 3)`` as loops (the membrane projections and the energy
+    kernel's products: at these sizes a BLAS call costs about twice the arithmetic, 0.54 against
+    0.28 us for 45 x 12 x 3)."""
     m, k = A.shape
     for i in range(m):
         a0 = 0.0

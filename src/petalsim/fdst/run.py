@@ -90,15 +90,19 @@ def run_scenario(scenario, *, on_output=None, should_stop=None, newton: NewtonOp
                  model=None) -> RunSummary:
     """Build (unless ``model``, from :func:`build_checked`, is given) and integrate ``scenario``;
     stream :class:`Frame` objects to ``on_output``. With ``optics.map_times`` empty the surface
-    map of the last deployed output is in ``summary.final_map`` (time, map)."""
+    map of the last deployed output is in ``summary.final_map`` (time, map). ``newton``: the
+    Newton options instead of the scenario's (its ``linear_solver``; with
+    ``simulation.reproducible`` a ``factorization_cost`` left at ``None`` is set to
+    :data:`REPRODUCIBLE_COST`)."""
     t_wall = _time.perf_counter()
     model = build_checked(scenario) if model is None else model
     problem = model.system.compile()
     obs = FdstObserver(model)
     sim, out = scenario.simulation, scenario.output
     control = StepControl(sim.tolerance) if sim.step_control == "adaptive" else None
-    newton = newton or NewtonOptions(linear_solver=sim.linear_solver,
-                                     factorization_cost=REPRODUCIBLE_COST if sim.reproducible else None)
+    newton = newton or NewtonOptions(linear_solver=sim.linear_solver)
+    if sim.reproducible and newton.factorization_cost is None:
+        newton = dataclasses.replace(newton, factorization_cost=REPRODUCIBLE_COST)
     integ = Integrator(problem, GeneralizedAlpha(sim.rho_inf), newton, control)
     n_frames = [0]
     last = {}

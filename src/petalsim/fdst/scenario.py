@@ -291,7 +291,7 @@ class Simulation:
                              doc="adaptive steps: local error per step, relative to the mirror's size for positions and to 1 for slopes (RMS over the coordinates)")
     linear_solver: str = param("auto", check=Choice(LINEAR_SOLVERS),
                                doc="sparse LU of the Newton matrix: auto = pardiso when petalsim[pardiso] is installed, else superlu (they agree to the Newton tolerance)")
-    reproducible: bool = param(False, doc="the same results bit for bit on every rerun: the Newton matrix's reuse decided by counted work (a factorization = 30 iterations) instead of measured time, PARDISO in its reproducible mode (its solves about twice as dear). Otherwise reruns agree to the Newton tolerance while they take the same steps, and to the time-discretization error where the machine's load moves a step cut")
+    reproducible: bool = param(False, doc="the same results bit for bit on every rerun at the same thread count (other thread counts: to round-off): the Newton matrix's reuse decided by counted work (a factorization = 30 iterations) instead of measured time, PARDISO in its reproducible mode (its solves about twice as dear). Otherwise reruns agree to the Newton tolerance while they take the same steps, and to the time-discretization error where the machine's load moves a step cut")
 
     def _check(self, path):
         if self.dt > self.t_end:

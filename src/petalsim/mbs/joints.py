@@ -229,7 +229,7 @@ class Revolute(DenseConstraint):
     def _framed_first_compiled(self, x):
         """:meth:`_framed_first` of a joint between two rigid bodies by :class:`RevoluteBatch`'s
         compiled closed form on this joint alone (the same functions: its NumPy calls cost
-        ~80 us, and a spring on the hinge asks for the angle at every residual)."""
+        ~40 us, and a spring on the hinge asks for the angle at every residual)."""
         one = getattr(self, "_one", None)
         if one is None:
             ia = (self.sa.off + np.arange(7, dtype=np.int64))[None, :]

@@ -36,10 +36,13 @@ class NewtonOptions:
     projection : project velocities and accelerations on the constraint manifold after every
         step (mass metric); ``None`` = only when ``rho_inf == 1`` (see module docstring).
     factorization_cost : the cost of a factorization in Newton iterations for the reuse
-        decisions; ``None`` (default) measures both with the wall clock, so two runs agree to the
-        Newton tolerance but not bit for bit (the machine's load moves the decisions); a number
-        (e.g. 30) makes every decision, and so the run, reproducible bit for bit (PARDISO then
-        runs in its reproducible mode, at about twice the cost of a solve).
+        decisions; ``None`` (default) measures both with the wall clock, so two runs are not the
+        same bit for bit (the machine's load moves the decisions): they agree to the Newton
+        tolerance while they take the same steps, and to the time-discretization error where a
+        moved decision moves a step cut; a number (e.g. 30) makes every decision, and so the
+        run, reproducible bit for bit at a given thread count (PARDISO then runs in its
+        reproducible mode, at about twice the cost of a solve; other thread counts agree to
+        round-off).
     linear_solver : the sparse LU of the iteration matrix: ``"auto"`` (default: PARDISO when the
         optional ``petalsim[pardiso]`` is installed, else SuperLU), ``"superlu"`` or
         ``"pardiso"`` (:mod:`petalsim.solvers.linalg`). They agree to the Newton tolerance.
