@@ -31,7 +31,8 @@ MESH = {"center_n": 4, "center_n_radial": 1, "center_ratio": 1.0, "petal_n_radia
 def _run(support, start_time, t_end):
     sc = ps.get_preset("elastic-hinge").updated({
         "support": support, "mesh": MESH, "petals": {"A1": {"start_time": start_time}},
-        "simulation": {"t_end": t_end, "dt": DT}, "output": {"every": EVERY, "vtu_every": 0, "plots": False}})
+        "simulation": {"t_end": t_end, "dt": DT, "reproducible": True},   # (not load-dependent)
+        "output": {"every": EVERY, "vtu_every": 0, "plots": False}})
     assert sc.petals.A1.drive == "elastic" and sc.deploying == ("A1",)
     ds = ps.run(sc)
     assert ds.attrs["status"] == "completed", ds.attrs["stop_reason"]
