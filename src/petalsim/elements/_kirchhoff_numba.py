@@ -5,7 +5,7 @@ The algebra of :meth:`petalsim.elements.kirchhoff.KirchhoffShell._element_refere
 small fixed-size arrays that stay in cache. Per element:
 
 1. ``g = S c`` (and ``g_v = S v`` when damped) at all points, ``S (n_qp, 5, 12)`` the element's
-   chart-derivative shape rows;
+   chart-derivative shape rows (through their transpose ``ST``, whose inner loop is contiguous);
 2. pointwise membrane metric ``X`` and curvature ``b``; the assumed membrane strain
    ``X_bar = P X`` (one ``n_qp x n_qp`` product; ``P`` is the identity for compatible strains);
 3. strains, resultants ``ABD e + beta ABD e_dot`` and the force weights; the membrane weights go
@@ -16,9 +16,11 @@ small fixed-size arrays that stay in cache. Per element:
    ``K = B^T (D B)`` (one BLAS product) plus ``M kron I3`` (membrane forces) and the ``[rho]x``
    coupling of ``r_u, r_v``, symmetrized exactly and added into the CSR data.
 
-``fastmath=False`` but for the reassociated dot products of ``S^T F`` (:func:`_dots3`): results
-agree with the reference to round-off (tests). ``error_model=
-"numpy"``: a degenerate configuration gives inf/nan, which a Newton solver treats as divergence.
+The force path's small products are loops, not ``np.dot``: at these sizes a BLAS call costs
+about twice its arithmetic. ``fastmath=False`` but for the reassociated dot products of
+``S^T F`` (:func:`_dots3`): results agree with the reference to round-off (tests).
+``error_model="numpy"``: a degenerate configuration gives inf/nan, which a Newton solver treats
+as divergence.
 """
 from __future__ import annotations
 
