@@ -121,9 +121,9 @@ def shell_kernel(qc, vc, betas, elastic, ecoef, S, ST, wdA, Tm, Aref, Bref, P, a
     FGT = np.empty((3, nq * 5))       # force weights, (c, 5 q + d)
     GT = np.empty((3, nq * 5))
     fe = np.empty((12, 3))
-    G_ = np.empty((nq * 5, 3))
-    GV_ = np.empty((nq * 5, 3))
-    Xb_ = np.empty((nq, 3))
+    G = np.empty((nq * 5, 3))
+    GV_ = np.empty((nq * 5, 3))       # (GV and Xdb alias G and Xr when undamped)
+    Xb = np.empty((nq, 3))
     Xdb_ = np.empty((nq, 3))
     NPh = np.empty((nq, 3))
     Xr = np.empty((nq, 3))
@@ -158,7 +158,6 @@ def shell_kernel(qc, vc, betas, elastic, ecoef, S, ST, wdA, Tm, Aref, Bref, P, a
                 ce[k, c] = qc[node, c]
                 if damped:
                     ve[k, c] = vc[node, c]
-        G = G_
         _rows3_t(ST[e], ce, G, GT)                       # r_u, r_v, r_uu, r_vv, r_uv per point
         if damped:
             GV = GV_
@@ -191,7 +190,6 @@ def shell_kernel(qc, vc, betas, elastic, ecoef, S, ST, wdA, Tm, Aref, Bref, P, a
                 for m in range(3):
                     bdq[q, m] = (gv[2 + m, 0] * n0 + gv[2 + m, 1] * n1 + gv[2 + m, 2] * n2
                                  + g[2 + m, 0] * nd0 + g[2 + m, 1] * nd1 + g[2 + m, 2] * nd2)
-        Xb = Xb_
         _rows3(P[e], Xr, Xb)                             # assumed membrane metric change
         if damped:
             Xdb = Xdb_

@@ -6,6 +6,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from ..mbs._corotation_numba import kabsch_fit
+
 
 @njit(cache=True, fastmath=False, nogil=True)
 def surface_rms_kernel(X, N, x, w, start):  # pragma: no cover - compiled
@@ -13,32 +15,9 @@ def surface_rms_kernel(X, N, x, w, start):  # pragma: no cover - compiled
     (R^T (x - t) - X) . N`` with ``x ~ R X + t`` the weighted least-squares rigid fit (Kabsch)."""
     k = start.size - 1
     out = np.empty(k)
-    H = np.empty((3, 3))
-    D = np.eye(3)
     for s in range(k):
         a, b = start[s], start[s + 1]
-        W = 0.0
-        cX = np.zeros(3)
-        cx = np.zeros(3)
-        for i in range(a, b):
-            W += w[i]
-            for c in range(3):
-                cX[c] += w[i] * X[i, c]
-                cx[c] += w[i] * x[i, c]
-        for c in range(3):
-            cX[c] /= W
-            cx[c] /= W
-        H[:, :] = 0.0
-        for i in range(a, b):
-            wi = w[i] / W
-            for p in range(3):
-                dX = X[i, p] - cX[p]
-                for q in range(3):
-                    H[p, q] += wi * dX * (x[i, q] - cx[q])
-        U, _, Vt = np.linalg.svd(H)
-        V = Vt.T
-        D[2, 2] = 1.0 if np.linalg.det(V @ U.T) >= 0.0 else -1.0
-        R = V @ D @ U.T
+        R, cX, cx, W = kabsch_fit(X, x, w, a, b)
         t = cx - R @ cX
         acc = 0.0
         for i in range(a, b):

@@ -163,6 +163,14 @@ class Revolute(DenseConstraint):
         self._Ta = np.concatenate([rotate_hessian_tensor(u) for u in va]) if self._fa else None
         self._Tb = np.concatenate([rotate_hessian_tensor(u) for u in vb]) if self._fb else None
         self._fast_cache = (None, None)
+        # between two rigid bodies: RevoluteBatch's compiled closed form on this joint alone, on
+        # its local coordinates (side a at sa.off, side b at sb.off)
+        self._one = None
+        if self._fa and self._fb:
+            self._one = ((self.sa.off + np.arange(7, dtype=np.int64))[None, :],
+                         (self.sb.off + np.arange(7, dtype=np.int64))[None, :],
+                         np.ascontiguousarray(self._Ta.reshape(1, -1, 4)),
+                         np.ascontiguousarray(self._Tb.reshape(1, -1, 4)), np.zeros(1))
 
     def _side_vectors(self, x, side, T, V, rigid):
         """Values ``(k, 3)`` and ``d/dp`` ``(k, 3, 4)`` of a framed side's body vectors."""
@@ -181,7 +189,7 @@ class Revolute(DenseConstraint):
         cx, res = self._fast_cache
         if cx is not None and np.array_equal(cx, x):
             return res[2:] if angle else res[:2]
-        if self._fa and self._fb:
+        if self._one is not None:
             res = self._framed_first_compiled(x)
             self._fast_cache = (x.copy(), res)
             return res[2:] if angle else res[:2]
@@ -230,13 +238,7 @@ class Revolute(DenseConstraint):
         """:meth:`_framed_first` of a joint between two rigid bodies by :class:`RevoluteBatch`'s
         compiled closed form on this joint alone (the same functions: its NumPy calls cost
         ~40 us, and a spring on the hinge asks for the angle at every residual)."""
-        one = getattr(self, "_one", None)
-        if one is None:
-            ia = (self.sa.off + np.arange(7, dtype=np.int64))[None, :]
-            ib = (self.sb.off + np.arange(7, dtype=np.int64))[None, :]
-            one = self._one = (ia, ib, np.ascontiguousarray(self._Ta.reshape(1, -1, 4)),
-                               np.ascontiguousarray(self._Tb.reshape(1, -1, 4)), np.zeros(1))
-        ia, ib, Ta, Tb, zero = one
+        ia, ib, Ta, Tb, zero = self._one
         val, jac14, raw, g14 = np.empty((1, 5)), np.zeros((1, 5, 14)), np.empty(1), np.zeros((1, 14))
         _revolute_kernel()(np.ascontiguousarray(x, dtype=float), ia, ib, Ta, Tb, zero, val, jac14, raw, g14)
         n = self.n_loc
