@@ -591,7 +591,13 @@ class Integrator:
         if self.p.after_step(st.t, st.q, st.v, st.acc, st.lam):
             self.stats["n_restarts"] += 1
             try:
-                st = self.initialize(st.t, st.q, st.v, h)
+                # a_0 = q''(t+), without Arnold and Bruls' shift to t + (alpha_m - alpha_f) h:
+                # the shift is a Taylor step of a smooth q'', which a constraint switch (a latch's
+                # velocity jump, a release) breaks, and alpha_m < alpha_f takes it back across the
+                # switch. On the elastic hinge's latch (a step shortened to 0.17 ms to end there)
+                # it made |a_0| 3.7e7 m/s^2 against |q''| 5.7e3: eight Newton failures in a row
+                # and 16 factorizations, steps cut to 32 us and a hundred to grow back.
+                st = self.initialize(st.t, st.q, st.v)
             except _StepFailure as exc:
                 return st, (exc.status, f"{exc.status.value} (restart at t = {st.t:g}: {exc.reason})")
         return st, None
