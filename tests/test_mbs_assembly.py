@@ -91,6 +91,12 @@ def test_batched_constraints_and_residual_match_the_direct_evaluation():
         np.add.at(r0, c.gcols, jd * lam[c.grows])
     assert np.abs(phi - phi0).max() < 1e-14
     assert np.abs(r - r0).max() < 1e-9 * np.abs(r0).max()
+    # the residual's fused shell pass is the stacked kernel's M a + f - f_g to the bit
+    grp = model._shell_group
+    fused, stacked = np.zeros(n), np.zeros(n)
+    grp.add_residual(q, v, a, fused)
+    stacked[grp.idx] += grp.residual_part(q, v, a)
+    assert np.array_equal(fused, stacked) and np.abs(stacked).max() > 0
     # the stacked strain energies: each shell's, by the NumPy reference path
     U = model._shell_group.strain_energies(q)
     U0 = [sh.body.element.strain_energy(q[sh.sl], backend="reference") for sh in model.shells]

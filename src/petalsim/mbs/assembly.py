@@ -195,7 +195,7 @@ class Assembly:
         else:
             r = np.zeros(n)
         if self._shell_group is not None:
-            r[self._shell_group.idx] += self._shell_group.residual_part(q, v, a)
+            self._shell_group.add_residual(q, v, a, r)
         else:
             for sh in self.shells:
                 sl = sh.sl

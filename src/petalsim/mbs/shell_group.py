@@ -109,6 +109,10 @@ class ShellGroup:
         self.fg = np.concatenate([sh.fg for sh in shells])
         self._scatter0 = np.zeros((1, 1), dtype=els[0]._pattern.indices.dtype)
         self._data0 = np.zeros(0)
+        # work arrays of add_residual (its element forces, M a and their scatter)
+        self._fe = np.zeros((self.ecoef.shape[0], 36))
+        self._Ma = np.zeros(N)
+        self._f = np.zeros(N)
 
     def forces(self, q, v):
         """``f(q) + beta K_mat(q) v`` of all shells, ``(N,)`` in the order of :attr:`idx`."""
@@ -159,3 +163,25 @@ class ShellGroup:
     def residual_part(self, q, v, a):
         """``M a + f + f_d - f_g`` of all shells, ``(N,)`` in the order of :attr:`idx`."""
         return self.M @ a[self.idx] + self.forces(q, v) - self.fg
+
+    def add_residual(self, q, v, a, r):
+        """``r[idx] += M a + f + f_d - f_g`` (:meth:`residual_part`, bit-identical): each thread
+        takes a chunk of the elements through the kernel and the matching share of the mass
+        matrix's rows, then one compiled pass scatters the element forces into ``r``."""
+        from ._shell_group_numba import mass_rows, scatter_residual
+        qc = np.ascontiguousarray(q[self.idx].reshape(-1, 3))
+        vc = np.ascontiguousarray(v[self.idx].reshape(-1, 3))
+        betas = self.betas if vc.any() else self.zero_betas
+        n_el = self.ecoef.shape[0]
+        fe = self._fe
+        Ma = self._Ma
+        M, idx, N = self.M, self.idx, self.N
+
+        def chunk(e0, e1):             # elements e0..e1-1 and their share of M's rows
+            fe[e0:e1] = 0.0            # (the kernel adds into its output)
+            self.kernel(qc, vc, betas[e0:e1], 1.0, self.ecoef[e0:e1], self.S[e0:e1], self.ST[e0:e1],
+                        self.wdA[e0:e1], self.Tm[e0:e1], self.A[e0:e1], self.B[e0:e1], self.P[e0:e1],
+                        self.abd[e0:e1], False, fe[e0:e1], self._data0, self._scatter0)
+            mass_rows(M.indptr, M.indices, M.data, a, idx, (e0 * N) // n_el, (e1 * N) // n_el, Ma)
+        map_chunks(chunk, n_el)
+        scatter_residual(r, idx, self.edofs, fe.reshape(-1), Ma, self.fg, self._f)

@@ -1,0 +1,31 @@
+"""Numba kernels of :meth:`petalsim.mbs.shell_group.ShellGroup.add_residual`: the shells' mass
+matrix times the accelerations on a range of its rows, and the scatter of the element forces and
+the inertial and gravity terms into the model's residual. They do in compiled loops what SciPy's
+product, ``np.bincount`` and three indexed updates did (each a pass over the shells' 6000
+coordinates with its own temporary, ~0.2 ms a residual on the telescope), with the same
+arithmetic in the same order, so the residual is bit-identical."""
+from __future__ import annotations
+
+from numba import njit
+
+
+@njit(cache=True, fastmath=False, nogil=True)
+def mass_rows(indptr, indices, data, a, idx, row0, row1, out):  # pragma: no cover - compiled
+    """``out[i] = sum_k M[i, k] a[idx[k]]`` for the rows ``row0 <= i < row1`` of the CSR ``M``."""
+    for i in range(row0, row1):
+        s = 0.0
+        for p in range(indptr[i], indptr[i + 1]):
+            s += data[p] * a[idx[indices[p]]]
+        out[i] = s
+
+
+@njit(cache=True, fastmath=False, nogil=True)
+def scatter_residual(r, idx, edofs, fe, Ma, fg, f):  # pragma: no cover - compiled
+    """``r[idx] += M a + f - f_g`` with ``f`` (a work array, zeroed here) the element forces ``fe``
+    summed at their coordinates ``edofs`` (group numbering), in entry order as ``np.bincount``."""
+    for k in range(f.size):
+        f[k] = 0.0
+    for e in range(edofs.size):
+        f[edofs[e]] += fe[e]
+    for k in range(idx.size):
+        r[idx[k]] += (Ma[k] + f[k]) - fg[k]
