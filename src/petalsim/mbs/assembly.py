@@ -188,12 +188,9 @@ class Assembly:
     # ------------------------------------------------------------------ Problem interface
     def residual(self, t, q, v, a, lam):
         n = self.n
+        r = np.zeros(n)
         if self.group is not None:
-            F = self.group.inertial_force(q, v, a)
-            F[:, :3] -= self.group.mass[:, None] * self.g
-            r = np.bincount(self._rigid_idx, weights=F.ravel(), minlength=n)
-        else:
-            r = np.zeros(n)
+            self.group.add_residual(q, v, a, self.g, r)
         if self._shell_group is not None:
             self._shell_group.add_residual(q, v, a, r)
         else:

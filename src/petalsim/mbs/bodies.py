@@ -257,6 +257,13 @@ class RigidGroup:
         out[:, 3:] = np.einsum("bji,bj->bi", G, 4.0 * JGa + 2.0 * gyro)
         return out
 
+    def add_residual(self, q, v, a, g, r):
+        """``r[idx] = M(q) a + (quadratic velocity terms) - f_g`` (:meth:`inertial_force` less the
+        weight ``m g``) in one compiled pass; ``r``'s rows of the bodies are overwritten."""
+        from ._rigid_numba import rigid_residual
+        from .rotation import TG
+        rigid_residual(q, v, a, self.ir, self.ip, self.mass, self.J, TG, np.asarray(g, float), r)
+
     def mass_blocks(self, q) -> np.ndarray:
         p = q[self.ip]
         G = G_matrix(p)
