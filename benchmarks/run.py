@@ -16,10 +16,11 @@ with ``--quick``, so a smoke test never overwrites the full figures).
   ``--exudyn``, Exudyn run here side by side (n = 4, 8, 16).
 - telescope: the F-DST presets through :func:`petalsim.fdst.run.run_scenario` (output every
   10 ms, no VTU files), 10 s simulated, default mesh: all eight petals deploying by servo at the
-  preset step (1 ms), at :data:`FAST_DT` (its check at half the step), with adaptive steps, with
-  every sub-mirror by hybrid coordinates at 1 ms, and as ``petalsim run --fast`` (hybrid
-  coordinates, adaptive steps at tolerance 1e-5); one petal by elastic hinge at 1 ms, adaptive,
-  and ``--fast``. Wall time, steps,
+  preset step (1 ms), at :data:`FAST_DT` (its check at half the step), with adaptive steps
+  (tolerance 1e-6), with every sub-mirror by hybrid coordinates at 1 ms, and as ``petalsim run
+  --fast`` (hybrid coordinates, adaptive steps at
+  :data:`~petalsim.fdst.presets.FAST_TOLERANCE`); one petal by elastic hinge at 1 ms, adaptive at
+  the tolerances :data:`ELASTIC_TOLERANCES`, and ``--fast``. Wall time, steps,
   Newton iterations and factorizations per step, real-time factor, and each case's peak Q0 and
   Q0 history against the fixed 1 ms ANCF run of its preset.
 - scaling: the plate at growing n up to ~1e5 coordinates, its load raised smoothly over
@@ -185,7 +186,13 @@ def _fast():
     return fast_overrides()
 
 
-ADAPTIVE = {"simulation": {"step_control": "adaptive", "tolerance": 1e-6}}
+def _adaptive(tol):
+    return {"simulation": {"step_control": "adaptive", "tolerance": tol}}
+
+
+ADAPTIVE = _adaptive(1e-6)
+#: the elastic hinge's error-controlled runs: the step tolerance against speed and accuracy
+ELASTIC_TOLERANCES = (1e-6, 3e-6, 5e-6)
 
 
 def bench_telescope(quick):
@@ -197,11 +204,12 @@ def bench_telescope(quick):
     cases = [  # (label, preset, dt, overrides, reference label)
         ("all-petals", "all-petals", None, None, None),
         ("all-petals 2 ms", "all-petals", FAST_DT, None, "all-petals"),
-        ("all-petals adaptive", "all-petals", None, ADAPTIVE, "all-petals"),
+        ("all-petals adaptive 1e-06", "all-petals", None, ADAPTIVE, "all-petals"),
         ("all-petals hcm", "all-petals", None, _all_hcm(), "all-petals"),
         ("all-petals --fast", "all-petals", None, _fast(), "all-petals"),
         ("elastic-hinge", "elastic-hinge", None, None, None),
-        ("elastic-hinge adaptive", "elastic-hinge", None, ADAPTIVE, "elastic-hinge"),
+        *((f"elastic-hinge adaptive {tol:g}", "elastic-hinge", None, _adaptive(tol), "elastic-hinge")
+          for tol in ELASTIC_TOLERANCES),
         ("elastic-hinge --fast", "elastic-hinge", None, _fast(), "elastic-hinge"),
     ]
     runs = {}
@@ -214,12 +222,12 @@ def bench_telescope(quick):
     from petalsim.solvers.linalg import resolve_linear_solver
     solver = resolve_linear_solver("auto")
     print(f"\ntelescope ({t_end:g} s simulated, default mesh, linear solver {solver})")
-    print(f"{'case':27s} {'dt [ms]':>7s} {'status':>10s} {'steps':>6s} {'wall [s]':>9s} "
+    print(f"{'case':30s} {'dt [ms]':>7s} {'status':>10s} {'steps':>6s} {'wall [s]':>9s} "
           f"{'ms/step':>8s} {'Newton/step':>11s} {'LU/step':>8s} {'RT factor':>9s} {'peak Q0 vs 1 ms':>15s}")
     for r in runs.values():
         acc = r.get("accuracy_vs_1ms")
         peak = f"{100 * acc['q0_peak_rel_diff']:+.2f}%" if acc else "-"
-        print(f"{r['case']:27s} {1e3 * r['dt']:7.3g} {r['status']:>10s} {r['steps']:6d} {r['wall']:9.2f} "
+        print(f"{r['case']:30s} {1e3 * r['dt']:7.3g} {r['status']:>10s} {r['steps']:6d} {r['wall']:9.2f} "
               f"{r['per_step_ms']:8.2f} {r['newton_per_step']:11.2f} {r['factorizations_per_step']:8.3f} "
               f"{r['real_time_factor']:9.3f} {peak:>15s}")
     for r in runs.values():
