@@ -157,6 +157,67 @@ def test_pardiso_symmetry_is_decided_at_every_factorization():
 
 
 @needs_pardiso
+def test_a_small_skew_part_is_factorized_as_ldlt_of_the_symmetric_part():
+    """A Newton matrix may be an approximation: with ``skew_tol`` (Newton matrices:
+    ``NEWTON_SKEW_TOL``) a pair of entries that differ by 1e-3 of their rows' largest entries
+    (what the elastic hinge's damper leaves in its bracket rows) gives the ``L D L^T`` of the
+    symmetric part, solving that part to 1e-12 and the matrix itself to about the skew (a
+    modified-Newton approximation); its check is against the part it factorizes. A pair 0.1
+    apart, or ``skew_tol`` 0, gives ``L U`` of the matrix itself, exact to 1e-12."""
+    A = _saddle_point()
+    b = np.random.default_rng(8).standard_normal(A.shape[0])
+    row_max = np.asarray(abs(A).max(axis=1).todense()).ravel()
+    coo = A.tocoo()
+    k = int(np.flatnonzero((coo.row < coo.col) & (coo.col < 200))[0])
+    i, j = int(coo.row[k]), int(coo.col[k])
+    pos = A.indptr[i] + int(np.flatnonzero(A.indices[A.indptr[i]:A.indptr[i + 1]] == j)[0])
+
+    def skewed(eps):
+        B = A.copy()
+        B.data[pos] += eps * np.sqrt(row_max[i] * row_max[j])
+        return B
+    B = skewed(1e-3)
+    sym = (0.5 * (B + B.T)).tocsr()
+    x_sym = np.linalg.solve(sym.toarray(), b)
+    x_B = np.linalg.solve(B.toarray(), b)
+    fac = linalg.factorize(B, "pardiso", skew_tol=linalg.NEWTON_SKEW_TOL)
+    assert isinstance(fac, pardiso.PardisoFactorization) and fac.symmetric
+    x = fac.solve(b)
+    assert np.abs(x - x_sym).max() <= 1e-12 * np.abs(x_sym).max()
+    assert 1e-8 * np.abs(x_B).max() < np.abs(x - x_B).max() <= 1e-2 * np.abs(x_B).max()
+    for exact in (linalg.factorize(B, "pardiso"),
+                  linalg.factorize(skewed(0.1), "pardiso", skew_tol=linalg.NEWTON_SKEW_TOL)):
+        assert not exact.symmetric
+    x_far = np.linalg.solve(skewed(0.1).toarray(), b)
+    assert np.abs(exact.solve(b) - x_far).max() <= 1e-12 * np.abs(x_far).max()
+    assert np.abs(linalg.factorize(B, "pardiso").solve(b) - x_B).max() <= 1e-12 * np.abs(x_B).max()
+
+
+@needs_pardiso
+def test_elastic_hinge_newton_matrices_are_factorized_as_ldlt(monkeypatch):
+    """The elastic hinge's Newton matrices are not symmetric to round-off (the damper's
+    ``c g (H q')^T`` and the brackets' inertial tangent) but within ``NEWTON_SKEW_TOL``: every
+    one of a coarse deployment's is factorized as ``L D L^T`` (the same run as by SuperLU to
+    1e-10: test_telescope_by_pardiso_matches_superlu_and_one_thread)."""
+    from petalsim.fdst.run import build_checked
+    from petalsim.solvers import generalized_alpha
+    strict, ldlt = [], []
+
+    def recording(A, *args, **kwargs):
+        strict.append(_is_symmetric(A))
+        fac = linalg.factorize(A, *args, **kwargs)
+        ldlt.append(fac.symmetric)
+        return fac
+    monkeypatch.setattr(generalized_alpha, "factorize", recording)
+    p = build_checked(ps.get_preset("elastic-hinge").updated(COARSE)).system.compile()
+    integ = generalized_alpha.Integrator(p, generalized_alpha.GeneralizedAlpha(0.8),
+                                         NewtonOptions(linear_solver="pardiso", factorization_cost=1.0))
+    assert integ.run(p.q0, p.v0, 0.1, 2e-3, 10).status.success
+    assert len(ldlt) >= 4 and all(ldlt)
+    assert not all(strict)                    # (skew parts the strict test sees)
+
+
+@needs_pardiso
 def test_pardiso_solves_an_ill_conditioned_symmetric_matrix_to_round_off():
     """A symmetric indefinite matrix with a near-zero diagonal (1e-9) and condition ~1e3: with
     1x1 pivots alone and the nonsymmetric perturbation threshold its ``L D L^T`` was accepted
@@ -206,7 +267,8 @@ def _is_symmetric(A) -> bool:
     if maps is None:
         return False
     out = np.empty(maps[1].size)
-    return bool(symmetric_upper(A.data, maps[0], maps[1], pardiso.SYMMETRY_RTOL, pardiso.SYMMETRY_ATOL, out))
+    return bool(symmetric_upper(A.data, A.indptr, maps[0], maps[1], pardiso.SYMMETRY_RTOL,
+                                pardiso.SYMMETRY_ATOL, 0.0, out))
 
 
 def test_telescope_iteration_matrix_is_symmetric(monkeypatch):
@@ -330,11 +392,11 @@ def test_pardiso_factors_that_fail_their_check_are_redone_by_minimum_degree_then
     real = linalg._accurate
     failing = {"metis"}
 
-    def check(M, solve, tol):
+    def check(M, solve, tol, residual=None):
         fac = getattr(solve, "__self__", None)
         if getattr(fac, "ordering", None) in failing:
             return False
-        return real(M, solve, tol)
+        return real(M, solve, tol, residual)
 
     monkeypatch.setattr(linalg, "_accurate", check)
     fac = linalg.factorize(A, "pardiso")

@@ -1,5 +1,8 @@
-"""Numba kernel of the factor check in :func:`petalsim.solvers.linalg._accurate`."""
+"""Numba kernels of the factor check in :func:`petalsim.solvers.linalg._accurate` and of
+PARDISO's symmetry test (:meth:`petalsim.solvers.pardiso.PardisoFactorization.refactor`)."""
 from __future__ import annotations
+
+import math
 
 import numpy as np
 from numba import njit
@@ -41,21 +44,63 @@ def relative_residual(indptr, indices, data, x, b, csc):  # pragma: no cover - c
 
 
 @njit(cache=True, fastmath=False, nogil=True)
-def symmetric_upper(data, transposed, upper, rtol, atol_rel, out):  # pragma: no cover - compiled
-    """If every entry of a structurally symmetric matrix equals its transposed one to
-    ``rtol max(|a_ij|, |a_ji|) + atol_rel max|a|``, write the upper triangle of its symmetric
-    part, ``(a_ij + a_ji) / 2`` for the entries ``upper`` (their positions in ``data``;
-    ``transposed[k]`` is the position of entry ``k``'s transposed one) into ``out`` and return
-    True; else return False at the first pair that differs (``out`` then partly written). Every
-    pair has one entry in the upper triangle: one pass over it checks them all."""
+def relative_residual_upper(indptr, indices, data, x, b):  # pragma: no cover - compiled
+    """:func:`relative_residual` of the symmetric matrix whose upper triangle (diagonal included)
+    is the CSR ``indptr, indices, data``: each off-diagonal entry acts on both its row and its
+    column."""
+    n = b.size
+    r = np.empty(n)
+    s = np.empty(n)
+    for i in range(n):
+        r[i] = -b[i]
+        s[i] = abs(b[i])
+    for i in range(n):
+        for k in range(indptr[i], indptr[i + 1]):
+            j = indices[k]
+            a = data[k]
+            r[i] += a * x[j]
+            s[i] += abs(a) * abs(x[j])
+            if j != i:
+                r[j] += a * x[i]
+                s[j] += abs(a) * abs(x[i])
+    worst = 0.0
+    for i in range(n):
+        q = abs(r[i]) / max(s[i], 1e-300)
+        if q > worst:
+            worst = q
+    return worst
+
+
+@njit(cache=True, fastmath=False, nogil=True)
+def symmetric_upper(data, indptr, transposed, upper, rtol, atol_rel, skew, out):  # pragma: no cover - compiled
+    """If every entry of a structurally symmetric CSR matrix equals its transposed one to
+    ``rtol max(|a_ij|, |a_ji|) + atol_rel max|a| + skew sqrt(m_i m_j)`` (``m_i`` the largest
+    entry of row ``i``: the skew part measured in the matrix's own row scales, as in its
+    symmetric equilibration), write the upper triangle of its symmetric part, ``(a_ij + a_ji) /
+    2`` for the entries ``upper`` (their positions in ``data``, in row order; ``transposed[k]``
+    is the position of entry ``k``'s transposed one) into ``out`` and return True; else return
+    False at the first pair that differs (``out`` then partly written). Every pair has one entry
+    in the upper triangle: one pass over it checks them all."""
+    n = indptr.size - 1
     big = 0.0
-    for k in range(data.size):
-        big = max(big, abs(data[k]))
+    row_max = np.zeros(n)
+    row_of = np.empty(data.size, dtype=np.int64)
+    for i in range(n):
+        m = 0.0
+        for k in range(indptr[i], indptr[i + 1]):
+            m = max(m, abs(data[k]))
+            row_of[k] = i
+        row_max[i] = m
+        big = max(big, m)
     atol = atol_rel * big
     for i in range(upper.size):
         k = upper[i]
-        a, b = data[k], data[transposed[k]]
-        if abs(a - b) > rtol * max(abs(a), abs(b)) + atol:
+        kt = transposed[k]
+        a, b = data[k], data[kt]
+        tol = rtol * max(abs(a), abs(b)) + atol
+        if skew > 0.0:
+            tol += skew * math.sqrt(row_max[row_of[k]] * row_max[row_of[kt]])
+        if abs(a - b) > tol:
             return False
         out[i] = 0.5 * (a + b)
     return True

@@ -109,7 +109,7 @@ import time
 import numpy as np
 
 from ..errors import ConvergenceError
-from .linalg import SingularMatrixError, factorize, resolve_linear_solver
+from .linalg import NEWTON_SKEW_TOL, SingularMatrixError, factorize, resolve_linear_solver
 from .options import GeneralizedAlpha, NewtonOptions, StepControl, check_run_arguments
 from .record import IntegrationRecord, Problem, State, StepInfo, _Buffers
 from .status import Status
@@ -196,7 +196,7 @@ class Integrator:
         if not np.all(np.isfinite(A.data)):
             raise _StepFailure("iteration matrix is not finite", Status.NONFINITE)
         previous, self._lu = self._lu, None
-        self._lu = factorize(A, self.linear_solver, previous, self._reproducible)
+        self._lu = factorize(A, self.linear_solver, previous, self._reproducible, NEWTON_SKEW_TOL)
         self._lu_key = key
         self._need_refactor = False
         self._excess_iterations = 0

@@ -53,11 +53,25 @@ def resolve_linear_solver(name: str) -> str:
 PERTURBED_CHECK_TOL = 1e-10
 
 
-def factorize(A: sp.spmatrix, solver: str = "superlu", previous=None, reproducible: bool = False):
+#: the skew part (relative to the rows' largest entries) up to which PARDISO factorizes a Newton
+#: matrix as the ``L D L^T`` of its symmetric part. Modified Newton needs an approximation of the
+#: Jacobian, not the Jacobian: a skew part ``eps`` in the matrix's row scales changes the
+#: contraction by about ``eps``, while reused factors already contract at 0.05-0.3. The elastic
+#: hinge's Newton matrices carry skew parts of 1e-3..8.5e-3 in its hinge brackets' rows (the
+#: damper's ``c g (H q')^T`` term and the brackets' inertial tangent): as ``L D L^T`` on two
+#: threads the deployment took the same Newton iterations and 24-32% less wall time
+#: (``benchmarks/README.md``), the factors being half the size and the solves memory bound.
+NEWTON_SKEW_TOL = 3e-2
+
+
+def factorize(A: sp.spmatrix, solver: str = "superlu", previous=None, reproducible: bool = False,
+              skew_tol: float = 0.0):
     """Factors of ``A`` by ``solver`` (a resolved name, see :func:`resolve_linear_solver`).
     ``previous``: factors this call may overwrite (PARDISO then keeps their symbolic analysis
     when the pattern is the same). ``reproducible``: bit-identical repeated solves (SuperLU
-    always; PARDISO at twice the solve cost).
+    always; PARDISO at twice the solve cost). ``skew_tol``: factors of a matrix whose skew part
+    is below this in its row scales may be those of its symmetric part (PARDISO's ``L D L^T``;
+    :data:`NEWTON_SKEW_TOL` for Newton matrices, 0 where the solve must be exact).
 
     PARDISO factorizes a matrix that is symmetric to round-off as ``L D L^T``
     (:class:`~petalsim.solvers.pardiso.PardisoFactorization`); factors that fail the check below
@@ -70,11 +84,11 @@ def factorize(A: sp.spmatrix, solver: str = "superlu", previous=None, reproducib
     if solver == "pardiso":
         from .pardiso import PardisoFactorization
         reuse = (isinstance(previous, PardisoFactorization) and previous.reproducible == reproducible
-                 and previous.ordering == "metis")
+                 and previous.ordering == "metis" and previous.skew_tol == skew_tol)
         fac = previous if reuse else None
         try:
-            fac = previous.refactor(A) if reuse else PardisoFactorization(A, reproducible)
-            if _accurate(A, fac.solve, _tolerance(fac)):
+            fac = previous.refactor(A) if reuse else PardisoFactorization(A, reproducible, skew_tol=skew_tol)
+            if _accurate(A, fac.solve, _tolerance(fac), fac.residual):
                 return fac
         except SingularMatrixError:
             if fac is None or not fac.symmetric:      # as before L D L^T: the caller's to handle
@@ -84,12 +98,12 @@ def factorize(A: sp.spmatrix, solver: str = "superlu", previous=None, reproducib
             # (coarse telescope, 0.2 s into the deployment) where L U was exact
             try:
                 fac = fac.refactor(A, symmetric=False)
-                if _accurate(A, fac.solve, _tolerance(fac)):
+                if _accurate(A, fac.solve, _tolerance(fac), fac.residual):
                     return fac
             except SingularMatrixError:
                 pass
         fac = PardisoFactorization(A, reproducible, ordering="amd", symmetric="never")
-        if _accurate(A, fac.solve, _tolerance(fac)):
+        if _accurate(A, fac.solve, _tolerance(fac), fac.residual):
             return fac
     return Factorization(A)
 
@@ -101,13 +115,19 @@ def _tolerance(fac) -> float:
     return PERTURBED_CHECK_TOL if fac.perturbed_pivots else Factorization.check_tol
 
 
-def _accurate(A, solve, tol) -> bool:
+def _accurate(A, solve, tol, residual=None) -> bool:
     """Max-norm residual of ``solve`` (``b -> x`` with ``A x = b``) on a random right-hand side,
-    relative to ``|A| |x| + |b|``, at most ``tol``."""
+    relative to ``|A| |x| + |b|``, at most ``tol``. ``residual(b, x)``: the factors' own residual
+    where it is not ``A``'s (PARDISO's ``L D L^T`` of a Newton matrix's symmetric part, see
+    :data:`NEWTON_SKEW_TOL`; ``None`` otherwise): the check is of the factorization (its
+    pivots), and the skew part it leaves out is the Newton iteration's approximation."""
     b = _check_rhs(A.shape[0])
     x = solve(b)
     if not np.all(np.isfinite(x)):
         return False
+    worst = residual(b, x) if residual is not None else None
+    if worst is not None:
+        return bool(worst <= tol)
     if sp.isspmatrix_csr(A) or sp.isspmatrix_csc(A):
         # A x and |A| |x| in one compiled pass over the entries (every PARDISO factorization is
         # checked: in SciPy, abs(A) and two products cost 60% of the check, 18% of a plate's

@@ -42,11 +42,14 @@ SYMMETRIC_STREAK = 3
 #: thread's start-up costs more than it saves (plate benchmark: 810 rows 12% faster per step on one
 #: thread, 2754 rows 5% slower)
 SERIAL_ROWS = 1500
-#: ... and a symmetric ``L D L^T`` below this many: its solves are slower on two threads up to
-#: the telescope's size (7600 rows: 0.9 ms on one, 1.5 on two; factorization 15 against 10.5
-#: ms), equal from 1e4 rows on (factorization 38 against 24 ms), faster from 4e4 (12.7 against
-#: 6.5 ms)
-SERIAL_ROWS_SYMMETRIC = 9000
+#: ... and a symmetric ``L D L^T`` below this many. Its solves in a run come from memory, not the
+#: cache (the residual in between evicts the factors), and there two threads are faster at the
+#: telescope's size (7600 rows: solves after 20 MB of other traffic 0.47-0.65 ms on two, 0.74-0.78
+#: on one; the all-petals deployment, 10 s adaptive, 3.43-3.73 s against 3.79-4.02 s in three
+#: interleaved pairs, 2 s at dt = 1 ms 6.3 / 6.5 against 7.7 / 6.7 s); a solve held in the cache
+#: (a loop of solves alone) is faster on one below ~1e4 rows, and the plate benchmark's sizes
+#: below this (810, 2754 rows) stay there
+SERIAL_ROWS_SYMMETRIC = 5000
 
 
 def thread_count(n_rows: int, symmetric: bool = False) -> int:
@@ -161,8 +164,12 @@ class PardisoFactorization:
     settings = {"solver": "pardiso"}
 
     def __init__(self, A: sp.spmatrix, reproducible: bool = False, ordering: str = "metis",
-                 symmetric: str = "auto"):
+                 symmetric: str = "auto", skew_tol: float = 0.0):
         self._pt = None
+        #: the skew part, relative to the rows' largest entries, below which a matrix is factorized
+        #: as the ``L D L^T`` of its symmetric part (0: symmetric to round-off only; see
+        #: :data:`petalsim.solvers.linalg.NEWTON_SKEW_TOL` for Newton matrices)
+        self.skew_tol = float(skew_tol)
         fn, set_threads, pt_type = _library()
         self._fn, self._set_threads = fn, set_threads
         self._pt_ctype, self._pt = pt_type[0], np.zeros(64, dtype=pt_type[1])
@@ -220,13 +227,14 @@ class PardisoFactorization:
 
     def _symmetric_data(self, data):
         """The upper triangle of the symmetric part of ``data`` if the matrix is symmetric to
-        round-off, else ``None``."""
+        round-off, or its skew part is below :attr:`skew_tol` in its row scales; else ``None``."""
         if self._sym_maps is None:
             return None
         from ._residual_numba import symmetric_upper
         transposed, upper, _, _ = self._sym_maps
         out = np.empty(upper.size)
-        if symmetric_upper(data, transposed, upper, SYMMETRY_RTOL, SYMMETRY_ATOL, out):
+        if symmetric_upper(data, self._pattern[0], transposed, upper, SYMMETRY_RTOL, SYMMETRY_ATOL,
+                           self.skew_tol, out):
             return out
         return None
 
@@ -342,6 +350,16 @@ class PardisoFactorization:
         """``x`` with ``A x = b`` (a CSC ``A`` was given to PARDISO as the rows of ``A^T``, whose
         transposed system this solves)."""
         return self._call(33, b)
+
+    def residual(self, b: np.ndarray, x: np.ndarray) -> float | None:
+        """For ``L D L^T`` factors, the relative residual (as :func:`petalsim.solvers.linalg.
+        _accurate`) of ``x`` against the symmetric matrix they factorize, which is a Newton
+        matrix's symmetric part when its skew part was within :attr:`skew_tol`; ``None`` for
+        ``L U`` factors (of the given matrix itself)."""
+        if not self.symmetric:
+            return None
+        from ._residual_numba import relative_residual_upper
+        return float(relative_residual_upper(self._indptr, self._indices, self._data, x, b))
 
     @property
     def nnz(self) -> int:
