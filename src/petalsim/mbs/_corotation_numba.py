@@ -46,3 +46,4 @@ def rigid_rotations_kernel(X, x, start, R):  # pragma: no cover - compiled
     w = np.ones(X.shape[0])
     for s in range(start.size - 1):
         R[s] = kabsch_fit(X, x, w, start[s], start[s + 1])[0]
+

@@ -109,6 +109,7 @@ import time
 import numpy as np
 
 from ..errors import ConvergenceError
+from ._newton_numba import rotate_blocks, weighted_max
 from .linalg import NEWTON_SKEW_TOL, SingularMatrixError, factorize, resolve_linear_solver
 from .options import GeneralizedAlpha, NewtonOptions, StepControl, check_run_arguments
 from .record import IntegrationRecord, Problem, State, StepInfo, _Buffers
@@ -145,7 +146,8 @@ class Integrator:
         self.scale = np.asarray(problem.coordinate_scale, dtype=float)
         # Newton's increment weights (an ANCF shell's slopes at their positions' accuracy, see
         # petalsim.mbs.assembly.Assembly._newton_scale); the step error keeps coordinate_scale
-        self.newton_scale = np.asarray(getattr(problem, "newton_scale", self.scale), dtype=float)
+        self.newton_scale = np.ascontiguousarray(np.broadcast_to(
+            np.asarray(getattr(problem, "newton_scale", self.scale), dtype=float), (self.n,)))
         # Newton's tolerances; an error-controlled run's no tighter than a fraction of its error
         # tolerance (StepControl.newton_fraction)
         floor = control.newton_fraction * control.tol if control is not None else 0.0
@@ -261,9 +263,6 @@ class Integrator:
         self._spare = factorize(A, self.linear_solver, self._spare, self._reproducible)
         return self._spare
 
-    def _weights(self, q):
-        return self.tol * np.maximum(self.newton_scale, np.abs(q))
-
     def _phi_err(self, phi, inactive):
         if self.m == 0:
             return 0.0
@@ -371,23 +370,25 @@ class Integrator:
         if not fresh and self._corot_ref is not None:
             rots = [(sl, R) for sl, R in self.p.corotations(q, self._corot_ref)
                     if 3.0 - np.trace(R) > 1e-14]
+            if rots:              # (the blocks and rotations as arrays for the compiled products)
+                rots = (np.array([sl.start for sl, _ in rots], dtype=np.int64),
+                        np.array([sl.stop for sl, _ in rots], dtype=np.int64),
+                        np.array([R for _, R in rots]))
         r, phi = self._residual(tn, q, v, acc, lam)
         for it in range(1, nmax + 1):
             rhs = np.concatenate([-c * r, -s * phi])
             if inactive.any():
                 rhs[n:][inactive] = -(c / s) * lam[inactive]
             if rots:                  # rhs <- Q^T rhs, x <- Q x: R^T / R on each 3-vector
-                for sl, R in rots:
-                    rhs[sl] = (rhs[sl].reshape(-1, 3) @ R).ravel()
+                rotate_blocks(rhs, *rots, False)
             x = self._lu.solve(rhs)
             if rots:
-                for sl, R in rots:
-                    x[sl] = (x[sl].reshape(-1, 3) @ R.T).ravel()
+                rotate_blocks(x, *rots, True)
                 if self._translations is not None:
                     self._translate_exactly(q, x[:n], r, c)
             self.stats["n_newton"] += 1
             dq = x[:n]
-            norm = float(np.max(np.abs(dq) / self._weights(q))) if n else 0.0
+            norm = weighted_max(dq, q, self.newton_scale, self.tol) if n else 0.0
             if not math.isfinite(norm):
                 raise _StepFailure("increment is not finite", Status.NONFINITE)
             if norm_old is not None and norm_old > 0:
