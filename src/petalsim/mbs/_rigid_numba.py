@@ -50,3 +50,57 @@ def rigid_residual(q, v, a, ir, ip, mass, J, TG, g, r):  # pragma: no cover - co
             for i in range(3):
                 s += G[i, k] * y[i]
             r[ip[b, k]] = s
+
+
+@njit(cache=True, fastmath=False, nogil=True)
+def rigid_mechanics(q, v, ir, ip, mass, J, TG, TA16, g, out):  # pragma: no cover - compiled
+    """The rigid bodies' kinetic energy, gravity potential, linear and angular momentum (about the
+    origin) and first mass moment summed over the bodies, into ``out (11,)``: ``T, V_g, P (3),
+    L (3), sum m r (3)`` (:meth:`RigidGroup.kinetic_energy` and :meth:`RigidGroup.momenta` in
+    one loop; ``V_g = -sum m g.r``)."""
+    for k in range(out.size):
+        out[k] = 0.0
+    G = np.empty((3, 4))
+    wb = np.empty(3)
+    Jw = np.empty(3)
+    A = np.empty((3, 3))
+    for b in range(mass.size):
+        m = mass[b]
+        for i in range(3):
+            for k in range(4):
+                s = 0.0
+                for j in range(4):
+                    s += q[ip[b, j]] * TG[j, i, k]
+                G[i, k] = s
+        for i in range(3):
+            s = 0.0
+            for k in range(4):
+                s += G[i, k] * v[ip[b, k]]
+            wb[i] = 2.0 * s
+        for i in range(3):
+            s = 0.0
+            for k in range(3):
+                s += J[b, i, k] * wb[k]
+            Jw[i] = s
+        for c in range(9):
+            s = 0.0
+            for j in range(4):
+                for k in range(4):
+                    s += q[ip[b, j]] * q[ip[b, k]] * TA16[4 * j + k, c]
+            A[c // 3, c % 3] = s
+        rd0, rd1, rd2 = v[ir[b, 0]], v[ir[b, 1]], v[ir[b, 2]]
+        r0, r1, r2 = q[ir[b, 0]], q[ir[b, 1]], q[ir[b, 2]]
+        out[0] += 0.5 * m * (rd0 * rd0 + rd1 * rd1 + rd2 * rd2) + 0.5 * (wb[0] * Jw[0] + wb[1] * Jw[1] + wb[2] * Jw[2])
+        out[1] -= m * (g[0] * r0 + g[1] * r1 + g[2] * r2)
+        P0, P1, P2 = m * rd0, m * rd1, m * rd2
+        out[2] += P0
+        out[3] += P1
+        out[4] += P2
+        out[5] += r1 * P2 - r2 * P1
+        out[6] += r2 * P0 - r0 * P2
+        out[7] += r0 * P1 - r1 * P0
+        for i in range(3):
+            out[5 + i] += A[i, 0] * Jw[0] + A[i, 1] * Jw[1] + A[i, 2] * Jw[2]
+        out[8] += m * r0
+        out[9] += m * r1
+        out[10] += m * r2

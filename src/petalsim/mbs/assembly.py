@@ -541,12 +541,13 @@ class Assembly:
             V = float(U.sum())
         P, L, mt, mx = np.zeros(3), np.zeros(3), 0.0, np.zeros(3)
         if self.group is not None:
+            rig = self.group.mechanics(q, v, self.g)
             if energy:
-                T += self.group.kinetic_energy(q, v)
-                V -= float(np.sum(self.group.mass[:, None] * q[self.group.ir] * self.g))
-            P, L = self.group.momenta(q, v)
+                T += rig[0]
+                V += rig[1]
+            P, L = rig[2:5].copy(), rig[5:8].copy()
             mt += self.group.mass.sum()
-            mx += (self.group.mass[:, None] * q[self.group.ir]).sum(axis=0)
+            mx += rig[8:11]
         if self.shells:            # all ANCF shells at once (their M, gravity and mass rows stacked)
             idx, M, fg, W, m_s = self._shell_stack
             qs, vs = q[idx], v[idx]

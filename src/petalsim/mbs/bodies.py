@@ -264,6 +264,16 @@ class RigidGroup:
         from .rotation import TG
         rigid_residual(q, v, a, self.ir, self.ip, self.mass, self.J, TG, np.asarray(g, float), r)
 
+    def mechanics(self, q, v, g) -> np.ndarray:
+        """``(11,)``: kinetic energy [J], gravity potential ``-sum m g.r`` [J], linear momentum
+        (3) [kg m/s], angular momentum about the origin (3) [kg m^2/s] and first mass moment
+        (3) [kg m] of all bodies (:meth:`kinetic_energy`, :meth:`momenta`) in one compiled pass."""
+        from ._rigid_numba import rigid_mechanics
+        from .rotation import TG, _TA16
+        out = np.empty(11)
+        rigid_mechanics(q, v, self.ir, self.ip, self.mass, self.J, TG, _TA16, np.asarray(g, float), out)
+        return out
+
     def mass_blocks(self, q) -> np.ndarray:
         p = q[self.ip]
         G = G_matrix(p)
