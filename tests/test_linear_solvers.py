@@ -218,6 +218,29 @@ def test_elastic_hinge_newton_matrices_are_factorized_as_ldlt(monkeypatch):
 
 
 @needs_pardiso
+def test_failed_factors_of_the_symmetric_part_are_retried_with_the_matrix_itself(monkeypatch):
+    """Two rigid bodies on a hinge spinning at 36 rad/s, no gravity, dt = 20 ms: their gyroscopic
+    Newton matrices are far from symmetric. With every Newton matrix taken as its symmetric part
+    (the tolerance made huge) Newton fails in places; the failed attempt is retried with the
+    matrix itself before the step is cut, and the run converges: linear momentum and the centre
+    of mass exact, the constraints to 1e-10."""
+    from petalsim.solvers import generalized_alpha
+    monkeypatch.setattr(generalized_alpha, "NEWTON_SKEW_TOL", 1e6)
+    s = ps.System(gravity=(0.0, 0.0, 0.0))
+    w = (30.0, 20.0, 5.0)
+    a = s.add_rigid_body(2.0, np.diag([0.1, 0.2, 0.3]), (0.0, 0.0, 0.0), angular_velocity=w)
+    b = s.add_rigid_body(1.0, np.diag([0.05, 0.02, 0.04]), (0.3, 0.0, 0.0), angular_velocity=w)
+    s.add_revolute(a, b, (0.15, 0.0, 0.0), (0.0, 0.0, 1.0))
+    out = s.simulate(0.5, 2e-2, rho_inf=0.8, output_every=10,
+                     newton=NewtonOptions(linear_solver="pardiso", tol=1e-12))
+    assert out.success and out.stats["n_exact_retries"] > 0
+    P, com = out.momentum_linear, out.center_of_mass
+    assert np.abs(P - P[0]).max() < 1e-12          # [kg m/s]; the bodies' |L| ~ 0.4 kg m^2/s
+    assert np.abs(com - com[0]).max() < 1e-12
+    assert out.steps["constraint_violation"].max() < 1e-10
+
+
+@needs_pardiso
 def test_pardiso_solves_an_ill_conditioned_symmetric_matrix_to_round_off():
     """A symmetric indefinite matrix with a near-zero diagonal (1e-9) and condition ~1e3: with
     1x1 pivots alone and the nonsymmetric perturbation threshold its ``L D L^T`` was accepted
@@ -267,8 +290,8 @@ def _is_symmetric(A) -> bool:
     if maps is None:
         return False
     out = np.empty(maps[1].size)
-    return bool(symmetric_upper(A.data, A.indptr, maps[0], maps[1], pardiso.SYMMETRY_RTOL,
-                                pardiso.SYMMETRY_ATOL, 0.0, out))
+    return symmetric_upper(A.data, A.indptr, maps[0], maps[1], pardiso.SYMMETRY_RTOL,
+                           pardiso.SYMMETRY_ATOL, 0.0, out) == 1
 
 
 def test_telescope_iteration_matrix_is_symmetric(monkeypatch):

@@ -74,13 +74,14 @@ def relative_residual_upper(indptr, indices, data, x, b):  # pragma: no cover - 
 @njit(cache=True, fastmath=False, nogil=True)
 def symmetric_upper(data, indptr, transposed, upper, rtol, atol_rel, skew, out):  # pragma: no cover - compiled
     """If every entry of a structurally symmetric CSR matrix equals its transposed one to
-    ``rtol max(|a_ij|, |a_ji|) + atol_rel max|a| + skew sqrt(m_i m_j)`` (``m_i`` the largest
-    entry of row ``i``: the skew part measured in the matrix's own row scales, as in its
-    symmetric equilibration), write the upper triangle of its symmetric part, ``(a_ij + a_ji) /
-    2`` for the entries ``upper`` (their positions in ``data``, in row order; ``transposed[k]``
-    is the position of entry ``k``'s transposed one) into ``out`` and return True; else return
-    False at the first pair that differs (``out`` then partly written). Every pair has one entry
-    in the upper triangle: one pass over it checks them all."""
+    ``rtol max(|a_ij|, |a_ji|) + atol_rel max|a|`` (round-off), or to that plus
+    ``skew sqrt(m_i m_j)`` (``m_i`` the largest entry of row ``i``: the skew part measured in the
+    matrix's own row scales, as in its symmetric equilibration), write the upper triangle of its
+    symmetric part, ``(a_ij + a_ji) / 2`` for the entries ``upper`` (their positions in ``data``,
+    in row order; ``transposed[k]`` is the position of entry ``k``'s transposed one) into
+    ``out``. Returns 1 (symmetric to round-off), 2 (within ``skew`` only) or 0 at the first pair
+    that differs more (``out`` then partly written). Every pair has one entry in the upper
+    triangle: one pass over it checks them all."""
     n = indptr.size - 1
     big = 0.0
     row_max = np.zeros(n)
@@ -93,14 +94,17 @@ def symmetric_upper(data, indptr, transposed, upper, rtol, atol_rel, skew, out):
         row_max[i] = m
         big = max(big, m)
     atol = atol_rel * big
+    result = 1
     for i in range(upper.size):
         k = upper[i]
         kt = transposed[k]
         a, b = data[k], data[kt]
         tol = rtol * max(abs(a), abs(b)) + atol
-        if skew > 0.0:
-            tol += skew * math.sqrt(row_max[row_of[k]] * row_max[row_of[kt]])
-        if abs(a - b) > tol:
-            return False
+        d = abs(a - b)
+        if d > tol:
+            if skew > 0.0 and d <= tol + skew * math.sqrt(row_max[row_of[k]] * row_max[row_of[kt]]):
+                result = 2
+            else:
+                return 0
         out[i] = 0.5 * (a + b)
-    return True
+    return result

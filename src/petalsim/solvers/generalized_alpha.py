@@ -175,13 +175,14 @@ class Integrator:
         # multiplier noise floor: round-off of the force residual (stress-free ANCF shells leave
         # ~1e-8 N), which the multipliers of the constraints on them inherit
         self._lam_noise = 10.0 * float(getattr(problem, "force_noise", 0.0))
+        self._exact_next = False     # the next factorization of the matrix itself (see _fresh)
         self._fresh_steps = 0    # steps still to start with a fresh Jacobian
         self._fresh_backoff = 0
         self._t_fact = 0.0       # running mean cost of a Jacobian + LU [s]
         self._t_iter = 0.0       # running mean cost of a residual + solve [s]
         self.stats = dict(n_steps=0, n_rejected=0, n_newton=0, n_factorizations=0, n_residuals=0,
                           n_restarts=0, n_projections=0, n_retries=0, n_refactor_rate=0,
-                          n_refactor_cost=0, n_rejected_error=0)
+                          n_refactor_cost=0, n_rejected_error=0, n_exact_retries=0)
 
     # ------------------------------------------------------------------ linear algebra
     def _clock(self) -> float:
@@ -198,7 +199,9 @@ class Integrator:
         if not np.all(np.isfinite(A.data)):
             raise _StepFailure("iteration matrix is not finite", Status.NONFINITE)
         previous, self._lu = self._lu, None
-        self._lu = factorize(A, self.linear_solver, previous, self._reproducible, NEWTON_SKEW_TOL)
+        skew = 0.0 if self._exact_next else NEWTON_SKEW_TOL
+        self._exact_next = False
+        self._lu = factorize(A, self.linear_solver, previous, self._reproducible, skew)
         self._lu_key = key
         self._need_refactor = False
         self._excess_iterations = 0
@@ -494,9 +497,12 @@ class Integrator:
         if start_fresh:
             self._fresh_steps -= 1
         try:
-            new, it, max_rate, fresh, phi = self._attempt(st, h, fresh=start_fresh)
-            if not fresh:
-                self._fresh_backoff = 0
+            if start_fresh:
+                new, it, max_rate, fresh, phi = self._fresh(st, h)
+            else:
+                new, it, max_rate, fresh, phi = self._attempt(st, h, fresh=False)
+                if not fresh:
+                    self._fresh_backoff = 0
         except (_StepFailure, SingularMatrixError) as exc:
             log.debug("t=%g h=%g: %s; retrying with a fresh Jacobian", st.t, h, exc)
             if start_fresh:
@@ -510,7 +516,7 @@ class Integrator:
             if self._t_fact <= wasted:
                 self._fresh_steps = self._fresh_backoff
             self.stats["n_retries"] += 1
-            new, it, max_rate, fresh, phi = self._attempt(st, h, fresh=True)
+            new, it, max_rate, fresh, phi = self._fresh(st, h)
         nf = self.stats["n_factorizations"] - f0
         ni = max(1, self.stats["n_newton"] - r0)
         t_it = (self._clock() - t0 - nf * self._t_fact) / (ni + 1)
@@ -526,6 +532,21 @@ class Integrator:
             self._need_refactor = True
             self.stats["n_refactor_cost"] += 1
         return new, it, nf, phi
+
+    def _fresh(self, st, h):
+        """An attempt with fresh factors; if they were those of the Newton matrix's symmetric part
+        (PARDISO's ``L D L^T`` of a matrix within :data:`~petalsim.solvers.linalg.NEWTON_SKEW_TOL`
+        of symmetric) and it failed, once more with the factors of the matrix itself before the
+        step is cut: the approximation may be what failed."""
+        try:
+            return self._attempt(st, h, fresh=True)
+        except (_StepFailure, SingularMatrixError):
+            if not getattr(self._lu, "approximate", False):
+                raise
+            log.debug("t=%g h=%g: retrying with the Newton matrix itself", st.t, h)
+            self._exact_next = True
+            self.stats["n_exact_retries"] += 1
+            return self._attempt(st, h, fresh=True)
 
     # ------------------------------------------------------------------ driver
     def run(self, q0, v0, t_end: float, dt: float, output_every: int = 1,

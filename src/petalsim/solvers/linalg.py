@@ -84,10 +84,14 @@ def factorize(A: sp.spmatrix, solver: str = "superlu", previous=None, reproducib
     if solver == "pardiso":
         from .pardiso import PardisoFactorization
         reuse = (isinstance(previous, PardisoFactorization) and previous.reproducible == reproducible
-                 and previous.ordering == "metis" and previous.skew_tol == skew_tol)
+                 and previous.ordering == "metis")
         fac = previous if reuse else None
         try:
-            fac = previous.refactor(A) if reuse else PardisoFactorization(A, reproducible, skew_tol=skew_tol)
+            if reuse:
+                previous.skew_tol = skew_tol
+                fac = previous.refactor(A)
+            else:
+                fac = PardisoFactorization(A, reproducible, skew_tol=skew_tol)
             if _accurate(A, fac.solve, _tolerance(fac), fac.residual):
                 return fac
         except SingularMatrixError:

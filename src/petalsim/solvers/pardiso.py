@@ -181,6 +181,10 @@ class PardisoFactorization:
         self.symmetric_mode = symmetric
         #: True while the factors are the symmetric ``L D L^T`` (else ``L U``)
         self.symmetric = False
+        #: True while they are those of the symmetric part of a matrix that is not symmetric to
+        #: round-off (its skew part within :attr:`skew_tol`): an approximation of the matrix
+        self.approximate = False
+        self._skewed = False
         self._mtype = _MTYPE_REAL_NONSYMMETRIC
         self._iparm = _iparm(reproducible, thread_count(A.shape[0]))
         self._iparm[1] = {"metis": 2, "amd": 0}[ordering]
@@ -233,10 +237,10 @@ class PardisoFactorization:
         from ._residual_numba import symmetric_upper
         transposed, upper, _, _ = self._sym_maps
         out = np.empty(upper.size)
-        if symmetric_upper(data, self._pattern[0], transposed, upper, SYMMETRY_RTOL, SYMMETRY_ATOL,
-                           self.skew_tol, out):
-            return out
-        return None
+        found = symmetric_upper(data, self._pattern[0], transposed, upper, SYMMETRY_RTOL, SYMMETRY_ATOL,
+                                self.skew_tol, out)
+        self._skewed = found == 2
+        return out if found else None
 
     def refactor(self, A: sp.spmatrix, symmetric: bool = True) -> "PardisoFactorization":
         """Factorize ``A`` in place of the current factors (the symbolic analysis is kept when
@@ -263,6 +267,7 @@ class PardisoFactorization:
         if not symmetric:
             self._ldlt_failures += 1
             self._streak = 0
+        self._skewed = False
         upper = self._symmetric_data(data) if symmetric else None
         symmetric = upper is not None
         # back from L U to L D L^T (a new analysis) only after SYMMETRIC_STREAK symmetric
@@ -294,6 +299,7 @@ class PardisoFactorization:
             self._iparm[20] = 1 if symmetric else 0
             self._iparm[17] = -1            # report the factors' nonzeros (overwritten by each analysis)
         self._data = upper if symmetric else data
+        self.approximate = bool(symmetric and self._skewed)
         if not same:
             self._threads = n_threads
         if self.reproducible:
