@@ -551,7 +551,9 @@ class Assembly:
         if self.shells:            # all ANCF shells at once (their M, gravity and mass rows stacked)
             idx, M, fg, W, m_s = self._shell_stack
             qs, vs = q[idx], v[idx]
-            Mv = M @ vs
+            Mhat = getattr(self._shell_group, "Mhat", None)
+            # M = Mhat (x) I_3: the coefficient vectors' product, a ninth of M's entries
+            Mv = M @ vs if Mhat is None else np.asarray(Mhat @ vs.reshape(-1, 3)).ravel()
             if energy:
                 T += 0.5 * float(vs @ Mv)
                 V -= float(qs @ fg)

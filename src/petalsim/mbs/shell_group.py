@@ -113,6 +113,20 @@ class ShellGroup:
         self._fe = np.zeros((self.ecoef.shape[0], 36))
         self._Ma = np.zeros(N)
         self._f = np.zeros(N)
+        self.Mhat = self._coefficient_mass()
+
+    def _coefficient_mass(self):
+        """``Mhat`` with ``M = Mhat (x) I_3`` (an ANCF mass matrix acts alike on the three
+        components of every coefficient vector), checked entry by entry."""
+        M = self.M
+        Mhat = sp.csr_matrix(M[0::3, 0::3])
+        Mhat.sort_indices()
+        K = sp.csr_matrix(sp.kron(Mhat, sp.eye(3), format="csr"))
+        K.sort_indices()
+        if not (K.shape == M.shape and np.array_equal(K.indptr, M.indptr)
+                and np.array_equal(K.indices, M.indices) and np.array_equal(K.data, M.data)):
+            raise ValueError("the shells' mass matrix is not Mhat (x) I_3")
+        return Mhat
 
     def forces(self, q, v):
         """``f(q) + beta K_mat(q) v`` of all shells, ``(N,)`` in the order of :attr:`idx`."""
@@ -173,15 +187,17 @@ class ShellGroup:
         vc = np.ascontiguousarray(v[self.idx].reshape(-1, 3))
         betas = self.betas if vc.any() else self.zero_betas
         n_el = self.ecoef.shape[0]
+        ac = np.ascontiguousarray(a[self.idx].reshape(-1, 3))
         fe = self._fe
         Ma = self._Ma
-        M, idx, N = self.M, self.idx, self.N
+        Ma3 = Ma.reshape(-1, 3)
+        Mh, idx, n_c = self.Mhat, self.idx, self.Mhat.shape[0]
 
-        def chunk(e0, e1):             # elements e0..e1-1 and their share of M's rows
+        def chunk(e0, e1):             # elements e0..e1-1 and their share of M's node rows
             fe[e0:e1] = 0.0            # (the kernel adds into its output)
             self.kernel(qc, vc, betas[e0:e1], 1.0, self.ecoef[e0:e1], self.S[e0:e1], self.ST[e0:e1],
                         self.wdA[e0:e1], self.Tm[e0:e1], self.A[e0:e1], self.B[e0:e1], self.P[e0:e1],
                         self.abd[e0:e1], False, fe[e0:e1], self._data0, self._scatter0)
-            mass_rows(M.indptr, M.indices, M.data, a, idx, (e0 * N) // n_el, (e1 * N) // n_el, Ma)
+            mass_rows(Mh.indptr, Mh.indices, Mh.data, ac, (e0 * n_c) // n_el, (e1 * n_c) // n_el, Ma3)
         map_chunks(chunk, n_el)
         scatter_residual(r, idx, self.edofs, fe.reshape(-1), Ma, self.fg, self._f)
