@@ -551,9 +551,7 @@ class Assembly:
         if self.shells:            # all ANCF shells at once (their M, gravity and mass rows stacked)
             idx, M, fg, W, m_s = self._shell_stack
             qs, vs = q[idx], v[idx]
-            Mhat = getattr(self._shell_group, "Mhat", None)
-            # M = Mhat (x) I_3: the coefficient vectors' product, a ninth of M's entries
-            Mv = M @ vs if Mhat is None else np.asarray(Mhat @ vs.reshape(-1, 3)).ravel()
+            Mv = M @ vs if self._shell_group is None else self._shell_group.mass_times(vs)
             if energy:
                 T += 0.5 * float(vs @ Mv)
                 V -= float(qs @ fg)

@@ -178,6 +178,16 @@ class ShellGroup:
         """``M a + f + f_d - f_g`` of all shells, ``(N,)`` in the order of :attr:`idx`."""
         return self.M @ a[self.idx] + self.forces(q, v) - self.fg
 
+    def mass_times(self, x) -> np.ndarray:
+        """``M x`` for ``x (N,)`` in the order of :attr:`idx` (through ``Mhat``: one compiled
+        pass, bit-identical to ``M @ x``)."""
+        from ._shell_group_numba import mass_rows
+        Mh = self.Mhat
+        out = np.empty(self.N)
+        mass_rows(Mh.indptr, Mh.indices, Mh.data, np.ascontiguousarray(x).reshape(-1, 3), 0,
+                  Mh.shape[0], out.reshape(-1, 3))
+        return out
+
     def add_residual(self, q, v, a, r):
         """``r[idx] += M a + f + f_d - f_g`` (:meth:`residual_part`, bit-identical): each thread
         takes a chunk of the elements through the kernel and the matching share of the mass
