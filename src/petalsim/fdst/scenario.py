@@ -383,8 +383,11 @@ class Scenario(Document):
         """One line: what deploys, how, on what support, for how long."""
         drives = sorted({self.petals[n].drive for n in self.deploying})
         dep = "+".join(self.deploying) or "no petal"
+        sim = self.simulation
+        steps = (f"adaptive steps at tolerance {sim.tolerance:g}" if sim.step_control == "adaptive"
+                 else f"dt {sim.dt * 1e3:g} ms")
         return (f"{dep} by {'/'.join(drives) or 'nothing'}, {self.support}, "
-                f"t_end {self.simulation.t_end:g} s, dt {self.simulation.dt * 1e3:g} ms")
+                f"t_end {sim.t_end:g} s, {steps}")
 
     def _toml_header(self) -> str:
         return (f"petalsim scenario: {self.summary()}\n"
