@@ -298,20 +298,25 @@ def test_fast_variant_sets_every_sub_mirror_hybrid_and_adaptive_steps(tmp_path):
 
 
 def test_adaptive_option_sets_error_controlled_steps(tmp_path, capsys):
-    """`petalsim run --adaptive [TOL]`: the scenario's steps error-controlled (at its own tolerance,
-    or TOL), nothing else changed; a tolerance out of range is one line naming the option, and
-    nothing is written."""
+    """`petalsim run --adaptive` / `--tolerance TOL`: the scenario's steps error-controlled (at its
+    own tolerance, or TOL), nothing else changed, the scenario file given before or after; a
+    tolerance out of range is one line naming the option, and nothing is written."""
     import petalsim as ps
     from petalsim.cli import main
     base = ps.get_preset("elastic-hinge")
     path = tmp_path / "a.toml"
     assert main(["run", "--preset", "elastic-hinge", "--adaptive", "--save-scenario", str(path)]) == 0
     assert ps.load_scenario(path) == base.updated({"simulation": {"step_control": "adaptive"}})
-    assert main(["run", "--preset", "elastic-hinge", "--adaptive", "3e-6", "--save-scenario", str(path)]) == 0
+    again = tmp_path / "b.toml"
+    assert main(["run", "--adaptive", str(path), "--save-scenario", str(again)]) == 0
+    assert ps.load_scenario(again) == ps.load_scenario(path)
+    assert main(["run", "--preset", "elastic-hinge", "--tolerance", "3e-6", "--save-scenario", str(path)]) == 0
     sc = ps.load_scenario(path)
-    assert sc.simulation.step_control == "adaptive" and sc.simulation.tolerance == 3e-6
     assert sc == base.updated({"simulation": {"step_control": "adaptive", "tolerance": 3e-6}})
+    assert main(["run", "--preset", "elastic-hinge", "--fast", "--tolerance", "5e-6",
+                 "--save-scenario", str(path)]) == 0
+    assert ps.load_scenario(path) == ps.fast(base).updated({"simulation": {"tolerance": 5e-6}})
     bad = tmp_path / "bad.toml"
-    assert main(["run", "--preset", "elastic-hinge", "--adaptive", "-1", "--save-scenario", str(bad)]) == 2
+    assert main(["run", "--preset", "elastic-hinge", "--tolerance", "-1", "--save-scenario", str(bad)]) == 2
     err = capsys.readouterr().err.strip().splitlines()
-    assert err[-1] == "petalsim: error: --adaptive -1: must be > 0, got -1" and not bad.exists()
+    assert err[-1] == "petalsim: error: --tolerance -1: must be > 0, got -1" and not bad.exists()

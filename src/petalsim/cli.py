@@ -3,7 +3,7 @@
     petalsim verify [--json FILE] [--telescope]   verification cases and mesh convergence
     petalsim presets                  list the built-in scenarios, one line each, name first
     petalsim schema [--markdown]      every scenario key: default, unit, allowed values, meaning
-    petalsim run [SCENARIO.toml | --preset NAME] --out DIR [--t-end S] [--adaptive [TOL]] [--fast] [--force] [--save-scenario FILE]
+    petalsim run [SCENARIO.toml | --preset NAME] --out DIR [--t-end S] [--adaptive] [--tolerance TOL] [--fast] [--force] [--save-scenario FILE]
                                       run a deployment: DIR/results.nc, DIR/scenario.toml,
                                       DIR/plots/*.png, DIR/vtu/mirror.pvd; prints a summary
     petalsim sweep SWEEP.toml --out DIR [--scheduler tcp://HOST:PORT] [--workers N] [--force]
@@ -111,15 +111,15 @@ def _load_scenario_for_run(args):
     if getattr(args, "fast", False):
         from .fdst.presets import fast
         sc = fast(sc)
-    adaptive = getattr(args, "adaptive", False)
-    if adaptive is not False:
+    tol = getattr(args, "tolerance", None)
+    if getattr(args, "adaptive", False) or tol is not None:
         sim = {"step_control": "adaptive"}
-        if adaptive is not None:
-            sim["tolerance"] = adaptive
+        if tol is not None:
+            sim["tolerance"] = tol
         try:
             sc = sc.updated({"simulation": sim})
         except InputError as exc:
-            raise InputError(f"--adaptive {adaptive:g}: {str(exc).removeprefix('simulation.tolerance: ')}") from None
+            raise InputError(f"--tolerance {tol:g}: {str(exc).removeprefix('simulation.tolerance: ')}") from None
     if args.t_end is not None:
         try:
             sc = resolve_scenario(sc, args.t_end)
@@ -316,11 +316,13 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--threads", metavar="N",
                    help="threads of the shell kernel and the sparse solver (default: "
                         "PETALSIM_THREADS, else every core); results agree to 1e-10 whatever it is")
-    r.add_argument("--adaptive", nargs="?", type=float, const=None, default=False, metavar="TOL",
-                   help="error-controlled steps (simulation.step_control = adaptive) at the local "
-                        "tolerance TOL (default: the scenario's simulation.tolerance, 1e-6): the "
-                        "elastic hinge's and all-petals' 10 s in about real time or faster, peak Q0 "
-                        "within 1%% of the fixed 1 ms run")
+    r.add_argument("--adaptive", action="store_true",
+                   help="error-controlled steps (simulation.step_control = adaptive) at the scenario's "
+                        "simulation.tolerance (1e-6 unless set): the elastic hinge's and all-petals' 10 s "
+                        "in about real time or faster, peak Q0 within 1%% of the fixed 1 ms run")
+    r.add_argument("--tolerance", type=float, metavar="TOL",
+                   help="error-controlled steps at the local tolerance TOL (implies --adaptive; "
+                        "with --fast, in place of its 2e-6)")
     r.add_argument("--fast", action="store_true",
                    help="every sub-mirror by hybrid coordinates and adaptive steps (the sweep "
                         "setting: faster than real time on all-petals, peak Q0 within 1%% of the ANCF run)")

@@ -21,14 +21,20 @@ def rotate_blocks(x, starts, stops, R, transpose):  # pragma: no cover - compile
                     x[p + c] = y0 * R[k, 0, c] + y1 * R[k, 1, c] + y2 * R[k, 2, c]
 
 
-@njit(cache=True, fastmath=False, nogil=True)
+@njit(cache=True, fastmath=False, nogil=True, error_model="numpy")
 def weighted_max(dq, q, scale, tol):  # pragma: no cover - compiled
     """``max_i |dq_i| / (tol max(scale_i, |q_i|))``: the Newton increment's norm in units of
-    its tolerance (one pass instead of four NumPy temporaries)."""
+    its tolerance (one pass instead of four NumPy temporaries); ``inf`` where an increment or a
+    coordinate is not finite or a weight is zero."""
     worst = 0.0
     for i in range(dq.size):
-        w = tol * max(scale[i], abs(q[i]))
-        e = abs(dq[i]) / w
-        if e > worst or e != e:
-            worst = e if e == e else math.inf
+        qi = q[i]
+        if qi != qi:
+            return math.inf
+        w = tol * max(scale[i], abs(qi))
+        e = abs(dq[i]) / w if w > 0.0 else (0.0 if dq[i] == 0.0 else math.inf)
+        if e != e:
+            return math.inf
+        if e > worst:
+            worst = e
     return worst

@@ -176,6 +176,7 @@ class Integrator:
         # ~1e-8 N), which the multipliers of the constraints on them inherit
         self._lam_noise = 10.0 * float(getattr(problem, "force_noise", 0.0))
         self._exact_next = False     # the next factorization of the matrix itself (see _fresh)
+        self._approximate = False    # the last factorization was of the symmetric part
         self._fresh_steps = 0    # steps still to start with a fresh Jacobian
         self._fresh_backoff = 0
         self._t_fact = 0.0       # running mean cost of a Jacobian + LU [s]
@@ -195,13 +196,15 @@ class Integrator:
 
     def _factor(self, t, q, v, a, lam, c_m, c_c, c_k, key):
         t0 = self._clock()
+        skew = 0.0 if self._exact_next else NEWTON_SKEW_TOL
+        self._exact_next = False
+        self._approximate = False      # (these factors: of the symmetric part, see _fresh)
         A = self.p.iteration_matrix(t, q, v, a, lam, c_m, c_c, c_k, self.s)
         if not np.all(np.isfinite(A.data)):
             raise _StepFailure("iteration matrix is not finite", Status.NONFINITE)
         previous, self._lu = self._lu, None
-        skew = 0.0 if self._exact_next else NEWTON_SKEW_TOL
-        self._exact_next = False
         self._lu = factorize(A, self.linear_solver, previous, self._reproducible, skew)
+        self._approximate = bool(getattr(self._lu, "approximate", False))
         self._lu_key = key
         self._need_refactor = False
         self._excess_iterations = 0
@@ -516,7 +519,14 @@ class Integrator:
             if self._t_fact <= wasted:
                 self._fresh_steps = self._fresh_backoff
             self.stats["n_retries"] += 1
-            new, it, max_rate, fresh, phi = self._fresh(st, h)
+            if self.stats["n_factorizations"] > f0 and self._approximate:
+                # the failed attempt had fresh factors of the symmetric part already: the same
+                # attempt again would fail alike, so the matrix itself now
+                self._exact_next = True
+                self.stats["n_exact_retries"] += 1
+                new, it, max_rate, fresh, phi = self._attempt(st, h, fresh=True)
+            else:
+                new, it, max_rate, fresh, phi = self._fresh(st, h)
         nf = self.stats["n_factorizations"] - f0
         ni = max(1, self.stats["n_newton"] - r0)
         t_it = (self._clock() - t0 - nf * self._t_fact) / (ni + 1)
@@ -528,6 +538,10 @@ class Integrator:
         if max_rate > max(self.newton.refactor_rate, hard) or (cheap and max_rate > self.newton.refactor_rate):
             self._need_refactor = True
             self.stats["n_refactor_rate"] += 1
+            if fresh and self._approximate:
+                # fresh factors of the symmetric part that contract slowly: the skew part left out
+                # matters here, so the next factorization is of the matrix itself
+                self._exact_next = True
         elif not fresh and self._paid_for(it):
             self._need_refactor = True
             self.stats["n_refactor_cost"] += 1
@@ -541,7 +555,7 @@ class Integrator:
         try:
             return self._attempt(st, h, fresh=True)
         except (_StepFailure, SingularMatrixError):
-            if not getattr(self._lu, "approximate", False):
+            if not self._approximate:
                 raise
             log.debug("t=%g h=%g: retrying with the Newton matrix itself", st.t, h)
             self._exact_next = True

@@ -53,10 +53,13 @@ def resolve_linear_solver(name: str) -> str:
 PERTURBED_CHECK_TOL = 1e-10
 
 
-#: the skew part (relative to the rows' largest entries) up to which PARDISO factorizes a Newton
-#: matrix as the ``L D L^T`` of its symmetric part. Modified Newton needs an approximation of the
-#: Jacobian, not the Jacobian: a skew part ``eps`` in the matrix's row scales changes the
-#: contraction by about ``eps``, while reused factors already contract at 0.05-0.3. The elastic
+#: the skew part (relative to the rows' largest entries; the columns' of the CSC Newton matrix,
+#: the same for a nearly symmetric one) up to which PARDISO factorizes a Newton matrix as the
+#: ``L D L^T`` of its symmetric part. Modified Newton needs an approximation of the Jacobian, not
+#: the Jacobian: a small skew part in the matrix's own scales changes the contraction little
+#: (a heuristic, not a bound: fresh factors of the symmetric part that fail, or contract slowly,
+#: are redone as those of the matrix itself, ``Integrator._fresh``), while reused factors already
+#: contract at 0.05-0.3. The elastic
 #: hinge's Newton matrices carry skew parts of 1e-3..8.5e-3 in its hinge brackets' rows (the
 #: damper's ``c g (H q')^T`` term and the brackets' inertial tangent): as ``L D L^T`` on two
 #: threads the deployment took the same Newton iterations and 24-32% less wall time

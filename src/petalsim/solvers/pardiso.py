@@ -155,10 +155,14 @@ class PardisoFactorization:
     indefinite, ``L D L^T`` with Bunch-Kaufman pivots inside the supernodes after the same
     matching and scaling (the iteration matrix of ANCF shells, rigid bodies and joints is the
     saddle-point matrix ``[[S, s J^T], [s J, 0]]`` with a symmetric ``S``): on the F-DST
-    telescope (7600 rows) half the factors' nonzeros, a solve ~1.3x faster and the
-    factorization on one thread as fast as ``L U``'s on two (``benchmarks/README.md``). Anything else (modal bodies' gyroscopic terms, a
-    non-conservative force) gets ``L U``, decided again at every factorization. "never": always
-    ``L U``.
+    telescope (7600 rows) half the factors' nonzeros, and solves that move half the bytes
+    (``benchmarks/README.md``). With ``skew_tol`` > 0 (Newton matrices,
+    :data:`petalsim.solvers.linalg.NEWTON_SKEW_TOL`) so is a matrix whose skew part is below
+    ``skew_tol`` of its rows' largest entries (of a CSC matrix: its columns', the rows of the
+    ``A^T`` it is given as; the same for a nearly symmetric matrix): its symmetric part is
+    factorized (:attr:`approximate`). Anything else (a fast-spinning modal body's gyroscopic
+    terms, a non-conservative force) gets ``L U``, decided again at every factorization.
+    "never": always ``L U``.
     """
 
     settings = {"solver": "pardiso"}
