@@ -9,6 +9,17 @@ from numba import njit
 
 
 @njit(cache=True, fastmath=False, nogil=True)
+def _g_matrix(q, ip, b, TG, G):  # pragma: no cover - compiled
+    """``G (3, 4) = G(p)`` of body ``b`` (``sum_j p_j TG[j]``, :func:`petalsim.mbs.rotation.G_matrix`)."""
+    for i in range(3):
+        for k in range(4):
+            s = 0.0
+            for j in range(4):
+                s += q[ip[b, j]] * TG[j, i, k]
+            G[i, k] = s
+
+
+@njit(cache=True, fastmath=False, nogil=True)
 def rigid_residual(q, v, a, ir, ip, mass, J, TG, g, r):  # pragma: no cover - compiled
     """``r[idx] = M(q) a + 2 G^T (w' x J' w') - f_g`` of every body (``RigidGroup.inertial_force``
     minus the weight ``m g`` on the translations)."""
@@ -18,12 +29,7 @@ def rigid_residual(q, v, a, ir, ip, mass, J, TG, g, r):  # pragma: no cover - co
     Ga = np.empty(3)
     y = np.empty(3)
     for b in range(mass.size):
-        for i in range(3):
-            for k in range(4):
-                s = 0.0
-                for j in range(4):
-                    s += q[ip[b, j]] * TG[j, i, k]
-                G[i, k] = s
+        _g_matrix(q, ip, b, TG, G)
         for i in range(3):
             s = 0.0
             t = 0.0
@@ -66,12 +72,7 @@ def rigid_mechanics(q, v, ir, ip, mass, J, TG, TA16, g, out):  # pragma: no cove
     A = np.empty((3, 3))
     for b in range(mass.size):
         m = mass[b]
-        for i in range(3):
-            for k in range(4):
-                s = 0.0
-                for j in range(4):
-                    s += q[ip[b, j]] * TG[j, i, k]
-                G[i, k] = s
+        _g_matrix(q, ip, b, TG, G)
         for i in range(3):
             s = 0.0
             for k in range(4):

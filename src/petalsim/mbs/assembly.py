@@ -243,8 +243,6 @@ class Assembly:
         self._jrows = np.concatenate([c.grows for c in cons]).astype(np.int64) if cons else np.zeros(0, np.int64)
         self._jcols = np.concatenate([c.gcols for c in cons]).astype(np.int64) if cons else np.zeros(0, np.int64)
         self._jd = np.zeros(self._jrows.size)
-        if self.group is not None:
-            self._rigid_idx = self.group.idx.ravel()
         # attachments
         att = [c for c in cons if isinstance(c, Attachment)]
         self._att = None

@@ -20,7 +20,9 @@ import numpy as np
 import scipy.sparse as sp
 
 from ..errors import InputError
-from .rotation import (E_matrix, G_matrix, GT_hat, quaternion_from_matrix, rotation_matrix, skew, cross)
+from ._rigid_numba import rigid_mechanics, rigid_residual
+from .rotation import (_TA16, TG, E_matrix, G_matrix, GT_hat, quaternion_from_matrix, rotation_matrix,
+                       skew, cross)
 
 
 def _vec3(name: str, value) -> np.ndarray:
@@ -260,16 +262,12 @@ class RigidGroup:
     def add_residual(self, q, v, a, g, r):
         """``r[idx] = M(q) a + (quadratic velocity terms) - f_g`` (:meth:`inertial_force` less the
         weight ``m g``) in one compiled pass; ``r``'s rows of the bodies are overwritten."""
-        from ._rigid_numba import rigid_residual
-        from .rotation import TG
         rigid_residual(q, v, a, self.ir, self.ip, self.mass, self.J, TG, np.asarray(g, float), r)
 
     def mechanics(self, q, v, g) -> np.ndarray:
         """``(11,)``: kinetic energy [J], gravity potential ``-sum m g.r`` [J], linear momentum
         (3) [kg m/s], angular momentum about the origin (3) [kg m^2/s] and first mass moment
         (3) [kg m] of all bodies (:meth:`kinetic_energy`, :meth:`momenta`) in one compiled pass."""
-        from ._rigid_numba import rigid_mechanics
-        from .rotation import TG, _TA16
         out = np.empty(11)
         rigid_mechanics(q, v, self.ir, self.ip, self.mass, self.J, TG, _TA16, np.asarray(g, float), out)
         return out

@@ -7,6 +7,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from ..threads import map_chunks
+from ._shell_group_numba import mass_rows, scatter_residual
 
 
 class ShellBlock:
@@ -181,7 +182,6 @@ class ShellGroup:
     def mass_times(self, x) -> np.ndarray:
         """``M x`` for ``x (N,)`` in the order of :attr:`idx` (through ``Mhat``: one compiled
         pass, bit-identical to ``M @ x``)."""
-        from ._shell_group_numba import mass_rows
         Mh = self.Mhat
         out = np.empty(self.N)
         mass_rows(Mh.indptr, Mh.indices, Mh.data, np.ascontiguousarray(x).reshape(-1, 3), 0,
@@ -192,7 +192,6 @@ class ShellGroup:
         """``r[idx] += M a + f + f_d - f_g`` (:meth:`residual_part`, bit-identical): each thread
         takes a chunk of the elements through the kernel and the matching share of the mass
         matrix's rows, then one compiled pass scatters the element forces into ``r``."""
-        from ._shell_group_numba import mass_rows, scatter_residual
         qc = np.ascontiguousarray(q[self.idx].reshape(-1, 3))
         vc = np.ascontiguousarray(v[self.idx].reshape(-1, 3))
         betas = self.betas if vc.any() else self.zero_betas

@@ -9,15 +9,22 @@ from numba import njit
 
 
 @njit(cache=True, fastmath=False, nogil=True)
+def _worst_ratio(r, s):  # pragma: no cover - compiled
+    """``max_i |r_i| / s_i`` (``s_i`` floored at 1e-300)."""
+    worst = 0.0
+    for i in range(r.size):
+        q = abs(r[i]) / max(s[i], 1e-300)
+        if q > worst:
+            worst = q
+    return worst
+
+
+@njit(cache=True, fastmath=False, nogil=True)
 def relative_residual(indptr, indices, data, x, b, csc):  # pragma: no cover - compiled
     """``max_i |(A x - b)_i| / ((|A| |x|)_i + |b_i|)`` for ``A`` in CSR (``csc`` False) or CSC
     arrays: ``A x`` and ``|A| |x|`` accumulated in one pass over the entries."""
     n = b.size
-    r = np.empty(n)
-    s = np.empty(n)
-    for i in range(n):
-        r[i] = -b[i]
-        s[i] = abs(b[i])
+    r, s = -b, np.abs(b)                 # A x - b and |A| |x| + |b|, accumulated below
     n_outer = indptr.size - 1
     if csc:                              # column j: rows indices[k]
         for j in range(n_outer):
@@ -35,12 +42,7 @@ def relative_residual(indptr, indices, data, x, b, csc):  # pragma: no cover - c
                 rj += data[k] * xv
                 sj += abs(data[k]) * abs(xv)
             r[j], s[j] = rj, sj
-    worst = 0.0
-    for i in range(n):
-        q = abs(r[i]) / max(s[i], 1e-300)
-        if q > worst:
-            worst = q
-    return worst
+    return _worst_ratio(r, s)
 
 
 @njit(cache=True, fastmath=False, nogil=True)
@@ -49,11 +51,7 @@ def relative_residual_upper(indptr, indices, data, x, b):  # pragma: no cover - 
     is the CSR ``indptr, indices, data``: each off-diagonal entry acts on both its row and its
     column."""
     n = b.size
-    r = np.empty(n)
-    s = np.empty(n)
-    for i in range(n):
-        r[i] = -b[i]
-        s[i] = abs(b[i])
+    r, s = -b, np.abs(b)                 # A x - b and |A| |x| + |b|, accumulated below
     for i in range(n):
         for k in range(indptr[i], indptr[i + 1]):
             j = indices[k]
@@ -63,12 +61,7 @@ def relative_residual_upper(indptr, indices, data, x, b):  # pragma: no cover - 
             if j != i:
                 r[j] += a * x[i]
                 s[j] += abs(a) * abs(x[i])
-    worst = 0.0
-    for i in range(n):
-        q = abs(r[i]) / max(s[i], 1e-300)
-        if q > worst:
-            worst = q
-    return worst
+    return _worst_ratio(r, s)
 
 
 @njit(cache=True, fastmath=False, nogil=True)

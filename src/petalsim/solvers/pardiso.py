@@ -188,7 +188,6 @@ class PardisoFactorization:
         #: True while they are those of the symmetric part of a matrix that is not symmetric to
         #: round-off (its skew part within :attr:`skew_tol`): an approximation of the matrix
         self.approximate = False
-        self._skewed = False
         self._mtype = _MTYPE_REAL_NONSYMMETRIC
         self._iparm = _iparm(reproducible, thread_count(A.shape[0]))
         self._iparm[1] = {"metis": 2, "amd": 0}[ordering]
@@ -234,17 +233,17 @@ class PardisoFactorization:
         return transposed, upper, upper_indptr, indices[upper].astype(np.int32)
 
     def _symmetric_data(self, data):
-        """The upper triangle of the symmetric part of ``data`` if the matrix is symmetric to
-        round-off, or its skew part is below :attr:`skew_tol` in its row scales; else ``None``."""
+        """``(upper, skewed)``: the upper triangle of the symmetric part of ``data`` if the matrix
+        is symmetric to round-off, or its skew part is below :attr:`skew_tol` in its row scales
+        (``skewed`` True then), else ``(None, False)``."""
         if self._sym_maps is None:
-            return None
+            return None, False
         from ._residual_numba import symmetric_upper
         transposed, upper, _, _ = self._sym_maps
         out = np.empty(upper.size)
         found = symmetric_upper(data, self._pattern[0], transposed, upper, SYMMETRY_RTOL, SYMMETRY_ATOL,
                                 self.skew_tol, out)
-        self._skewed = found == 2
-        return out if found else None
+        return (out, found == 2) if found else (None, False)
 
     def refactor(self, A: sp.spmatrix, symmetric: bool = True) -> "PardisoFactorization":
         """Factorize ``A`` in place of the current factors (the symbolic analysis is kept when
@@ -271,8 +270,7 @@ class PardisoFactorization:
         if not symmetric:
             self._ldlt_failures += 1
             self._streak = 0
-        self._skewed = False
-        upper = self._symmetric_data(data) if symmetric else None
+        upper, skewed = self._symmetric_data(data) if symmetric else (None, False)
         symmetric = upper is not None
         # back from L U to L D L^T (a new analysis) only after SYMMETRIC_STREAK symmetric
         # matrices in a row (doubled at each L D L^T that failed): a matrix whose skew part
@@ -303,7 +301,7 @@ class PardisoFactorization:
             self._iparm[20] = 1 if symmetric else 0
             self._iparm[17] = -1            # report the factors' nonzeros (overwritten by each analysis)
         self._data = upper if symmetric else data
-        self.approximate = bool(symmetric and self._skewed)
+        self.approximate = bool(symmetric and skewed)
         if not same:
             self._threads = n_threads
         if self.reproducible:
