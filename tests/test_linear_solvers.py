@@ -10,11 +10,12 @@ import scipy.sparse as sp
 
 import petalsim as ps
 from petalsim.mesh import rectangle
-from petalsim.solvers import NewtonOptions, linalg, pardiso
+from petalsim.solvers import NewtonOptions, factor_check, linalg, mkl_library, newton, pardiso
+from petalsim.solvers.generalized_alpha import GeneralizedAlpha, Integrator
 from petalsim.solvers._residual_numba import relative_residual, symmetric_upper
 from test_reproducible import COARSE, history
 
-needs_pardiso = pytest.mark.skipif(not pardiso.available(), reason="petalsim[pardiso] not installed")
+needs_pardiso = pytest.mark.skipif(not mkl_library.available(), reason="petalsim[pardiso] not installed")
 
 
 
@@ -200,7 +201,6 @@ def test_elastic_hinge_newton_matrices_are_factorized_as_ldlt(monkeypatch):
     one of a coarse deployment's is factorized as ``L D L^T`` (the same run as by SuperLU to
     1e-10: test_telescope_by_pardiso_matches_superlu_and_one_thread)."""
     from petalsim.fdst.run import build_checked
-    from petalsim.solvers import generalized_alpha
     strict, ldlt = [], []
 
     def recording(A, *args, **kwargs):
@@ -208,10 +208,9 @@ def test_elastic_hinge_newton_matrices_are_factorized_as_ldlt(monkeypatch):
         fac = linalg.factorize(A, *args, **kwargs)
         ldlt.append(fac.symmetric)
         return fac
-    monkeypatch.setattr(generalized_alpha, "factorize", recording)
+    monkeypatch.setattr(newton, "factorize", recording)
     p = build_checked(ps.get_preset("elastic-hinge").updated(COARSE)).system.compile()
-    integ = generalized_alpha.Integrator(p, generalized_alpha.GeneralizedAlpha(0.8),
-                                         NewtonOptions(linear_solver="pardiso", factorization_cost=1.0))
+    integ = Integrator(p, GeneralizedAlpha(0.8), NewtonOptions(linear_solver="pardiso", factorization_cost=1.0))
     assert integ.run(p.q0, p.v0, 0.1, 2e-3, 10).status.success
     assert len(ldlt) >= 4 and all(ldlt)
     assert not all(strict)                    # (skew parts the strict test sees)
@@ -224,8 +223,7 @@ def test_failed_factors_of_the_symmetric_part_are_retried_with_the_matrix_itself
     (the tolerance made huge) Newton fails in places; the failed attempt is retried with the
     matrix itself before the step is cut, and the run converges: linear momentum and the centre
     of mass exact, the constraints to 1e-10."""
-    from petalsim.solvers import generalized_alpha
-    monkeypatch.setattr(generalized_alpha, "NEWTON_SKEW_TOL", 1e6)
+    monkeypatch.setattr(newton, "NEWTON_SKEW_TOL", 1e6)
     s = ps.System(gravity=(0.0, 0.0, 0.0))
     w = (30.0, 20.0, 5.0)
     a = s.add_rigid_body(2.0, np.diag([0.1, 0.2, 0.3]), (0.0, 0.0, 0.0), angular_velocity=w)
@@ -302,23 +300,21 @@ def test_telescope_iteration_matrix_is_symmetric(monkeypatch):
     ``L D L^T``; a hybrid-coordinate petal's gyroscopic coupling makes it nonsymmetric once the
     petal moves."""
     from petalsim.fdst.run import build_checked
-    from petalsim.solvers import generalized_alpha
     sc = ps.get_preset("all-petals").updated(COARSE)
     made = []
 
     def recording(A, *args, **kwargs):
         made.append(_is_symmetric(A))
         return linalg.factorize(A, *args, **kwargs)
-    monkeypatch.setattr(generalized_alpha, "factorize", recording)
+    monkeypatch.setattr(newton, "factorize", recording)         # the Newton matrices'
     seen = {}
     for name, scenario in (("ancf", sc), ("hcm", sc.updated({"petals": {"A1": {"method": "hcm"}}}))):
         made.clear()
         p = build_checked(scenario).system.compile()
-        integ = generalized_alpha.Integrator(p, generalized_alpha.GeneralizedAlpha(0.8),
-                                             NewtonOptions(linear_solver="superlu", factorization_cost=1.0))
+        integ = Integrator(p, GeneralizedAlpha(0.8), NewtonOptions(linear_solver="superlu", factorization_cost=1.0))
         assert integ.run(p.q0, p.v0, 0.2, 2e-3, 100).status.success
-        assert len(made) >= 4
-        seen[name] = made[2:]                 # (the initial conditions' two: mass matrices)
+        assert len(made) >= 2
+        seen[name] = list(made)
     assert set(seen["ancf"]) == {True}
     # the hybrid petal's first Newton matrix is at rest (no gyroscopic coupling yet): symmetric
     # to round-off or not; once the petal moves, never
@@ -330,14 +326,14 @@ def test_linear_solver_names_are_checked(monkeypatch):
         NewtonOptions(linear_solver="mumps")
     with pytest.raises(ps.InputError, match="linear_solver: must be one of"):
         ps.get_preset("servo").updated({"simulation": {"linear_solver": "umfpack"}})
-    monkeypatch.setattr(pardiso, "available", lambda: False)
+    monkeypatch.setattr(mkl_library, "available", lambda: False)
     assert linalg.resolve_linear_solver("auto") == "superlu"
     with pytest.raises(ps.InputError, match=r"'pardiso' needs the optional MKL PARDISO"):
         linalg.resolve_linear_solver("pardiso")
 
 
 def test_missing_pardiso_is_one_line_before_any_file(monkeypatch, tmp_path, capsys):
-    monkeypatch.setattr(pardiso, "available", lambda: False)
+    monkeypatch.setattr(mkl_library, "available", lambda: False)
     sc = ps.get_preset("servo").updated(COARSE).updated({"simulation": {"linear_solver": "pardiso"}})
     path = tmp_path / "s.toml"
     path.write_text(sc.to_toml())
@@ -412,7 +408,7 @@ def test_pardiso_factors_that_fail_their_check_are_redone_by_minimum_degree_then
     A = sp.csr_matrix(A)
     b = rng.standard_normal(60)
     x_ref = np.linalg.solve(A.toarray(), b)
-    real = linalg._accurate
+    real = factor_check.accurate
     failing = {"metis"}
 
     def check(M, solve, tol, residual=None):
@@ -421,7 +417,7 @@ def test_pardiso_factors_that_fail_their_check_are_redone_by_minimum_degree_then
             return False
         return real(M, solve, tol, residual)
 
-    monkeypatch.setattr(linalg, "_accurate", check)
+    monkeypatch.setattr(pardiso, "accurate", check)
     fac = linalg.factorize(A, "pardiso")
     assert isinstance(fac, pardiso.PardisoFactorization) and fac.ordering == "amd"
     np.testing.assert_allclose(fac.solve(b), x_ref, rtol=0, atol=1e-12 * np.abs(x_ref).max())
@@ -436,7 +432,7 @@ def test_pardiso_factors_that_fail_their_check_are_redone_by_minimum_degree_then
 
 def test_factor_check_residual_matches_the_scipy_formula():
     """The compiled check ``max |A x - b| / (|A| |x| + |b|)`` equals the SciPy expression (CSR
-    and CSC), and a wrong solution fails :func:`linalg._accurate` while the right one passes."""
+    and CSC), and a wrong solution fails :func:`factor_check.accurate` while the right one passes."""
     from petalsim.solvers._residual_numba import relative_residual
     rng = np.random.default_rng(7)
     A = sp.random(200, 200, density=0.05, random_state=8) + sp.diags(rng.uniform(1, 2, 200))
@@ -445,8 +441,8 @@ def test_factor_check_residual_matches_the_scipy_formula():
     for M in (sp.csr_matrix(A), sp.csc_matrix(A)):
         assert relative_residual(M.indptr, M.indices, M.data, x, b, sp.isspmatrix_csc(M)) == pytest.approx(ref, rel=1e-12)
         lu = linalg.Factorization(M)
-        assert linalg._accurate(M, lu.solve, 1e-10)
-        assert not linalg._accurate(M, lambda r: 1.01 * lu.solve(r), 1e-4)
+        assert factor_check.accurate(M, lu.solve, 1e-10)
+        assert not factor_check.accurate(M, lambda r: 1.01 * lu.solve(r), 1e-4)
 
 
 @needs_pardiso
@@ -454,7 +450,7 @@ def test_mkl_runtime_is_found_without_searching_the_tree():
     """The MKL runtime the ``mkl`` wheel installs is found by listing its library folder, and it
     is the library that has PARDISO (pypardiso's own search takes 0.5 s)."""
     import ctypes
-    path = pardiso._mkl_runtime()
+    path = mkl_library.mkl_runtime()
     assert path is not None and "mkl_rt" in path
     assert hasattr(ctypes.CDLL(path), "pardiso")
 
@@ -470,8 +466,8 @@ def test_mkl_threads_do_not_spin_between_solves(user):
     env = {k: v for k, v in os.environ.items() if k != "KMP_BLOCKTIME"}
     if user is not None:
         env["KMP_BLOCKTIME"] = user
-    code = ("import os; from petalsim.solvers import pardiso; pardiso._library(); "
+    code = ("import os; from petalsim.solvers import mkl_library; mkl_library.library(); "
             "print(os.environ['KMP_BLOCKTIME'])")
     out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True,
                          check=True).stdout.strip()
-    assert out == (user if user is not None else pardiso.BLOCKTIME_MS)
+    assert out == (user if user is not None else mkl_library.BLOCKTIME_MS)

@@ -1,6 +1,6 @@
 """The compiled equations of a :class:`~petalsim.mbs.System`: residuals, sparse iteration
 matrix with a pattern computed once, diagnostics. Implements
-:class:`petalsim.solvers.generalized_alpha.Problem`.
+:class:`petalsim.solvers.problem.Problem`.
 
 Coordinates: the bodies' coordinates in the order the bodies were added (rigid: ``r, p``; shell:
 its element-set vector). Equations: ``M(q) q'' + Phi_q^T lambda - Q(q, q', t) = 0`` with
@@ -30,6 +30,7 @@ import scipy.linalg as sla
 import scipy.sparse as sp
 
 from ..errors import InputError
+from ..solvers.problem import Problem
 from .bodies import RigidGroup
 from .constraints import AngleConstraint, Attachment, Normalization, _attachment_kernel
 from .forces import TorsionalSpringDamper
@@ -40,7 +41,7 @@ from .shell_group import ShellBlock, ShellGroup
 from ..threads import run_balanced
 
 
-class Assembly:
+class Assembly(Problem):
     """Compiled model (see module docstring)."""
 
     def __init__(self, system):

@@ -11,18 +11,21 @@ Workflow::
                     newton=NewtonOptions(tol=1e-10))
     rec.status, rec.time, rec.q                  # free fall: z(0.5 s) = -1.226 m
 
-``problem`` implements :class:`~petalsim.solvers.record.Problem` (residuals, iteration matrix,
-constraint rates; :meth:`petalsim.mbs.System.compile` builds one). The integrator
+``problem`` is a :class:`~petalsim.solvers.problem.Problem` (residuals, iteration matrix,
+constraint rates, optional hooks; :meth:`petalsim.mbs.System.compile` builds one). The integrator
 knows nothing about bodies: it owns the step formula (index-3 generalized-alpha with
 Bottasso-scaled constraints), the modified Newton iteration with LU reuse, and step cuts.
 """
 from __future__ import annotations
 
+from .factor_check import SingularMatrixError
 from .generalized_alpha import Integrator, integrate
-from .options import GeneralizedAlpha, NewtonOptions, StepControl, check_run_arguments
-from .record import IntegrationRecord, Problem, State, StepInfo
-from .linalg import Factorization, SingularMatrixError
+from .options import NewtonOptions, StepControl, check_run_arguments
+from .problem import Problem
+from .record import IntegrationRecord, State, StepInfo
+from .scheme import GeneralizedAlpha
 from .status import Status
+from .superlu import Factorization
 
 __all__ = ["GeneralizedAlpha", "IntegrationRecord", "Integrator", "NewtonOptions", "Problem", "StepInfo",
            "State", "StepControl", "integrate", "check_run_arguments", "Factorization", "SingularMatrixError", "Status"]

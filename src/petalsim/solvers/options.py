@@ -1,9 +1,7 @@
-"""Settings of the time integration: the generalized-alpha scheme and the Newton iteration.
-
-:class:`GeneralizedAlpha` holds the Chung-Hulbert parameters of a spectral radius at infinite
-frequency (see :mod:`petalsim.solvers.generalized_alpha` for the step formula);
-:class:`NewtonOptions` the tolerances and limits of the iteration; :class:`StepControl` the
-error-controlled step size; :func:`check_run_arguments` validates the run's time arguments.
+"""Settings of the time integration: :class:`NewtonOptions` the tolerances and limits of the
+Newton iteration, :class:`StepControl` the error-controlled step size; :func:`check_run_arguments`
+validates the run's time arguments (the scheme's parameters:
+:class:`petalsim.solvers.scheme.GeneralizedAlpha`).
 """
 from __future__ import annotations
 
@@ -14,27 +12,31 @@ import numpy as np
 
 from ..errors import InputError
 
+#: the linear solvers by name ("auto": PARDISO when installed, else SuperLU;
+#: :mod:`petalsim.solvers.linalg`)
+LINEAR_SOLVERS = ("auto", "superlu", "pardiso")
+
 
 @dataclass(frozen=True)
 class NewtonOptions:
     """Newton iteration settings.
 
-    tol : increment tolerance relative to the coordinate scales (see module docstring).
+    tol : increment tolerance relative to the coordinate scales (:mod:`petalsim.solvers.newton`).
     phi_tol : constraint residual tolerance, relative to each equation's scale (a length [m]
         for position equations, 1 for dimensionless ones).
     lam_rtol : multiplier increment tolerance, relative to the largest multiplier so far. The
         motion is converged by ``tol`` (whose increments carry the multipliers' effect on ``q``);
         this bounds the reported reactions' Newton error, far below the index-3 scheme's own
-        multiplier error. 1e-4: the plate benchmark's tip response and the telescope's Q0
-        deformation agree with 1e-6's to 1e-6 and 1e-4 of their peaks, the drive torques to
-        1.7e-4, at 19% (plate) and 9% (telescope) fewer iterations (``benchmarks/README.md``).
+        multiplier error (the responses at 1e-4 against 1e-6: ``benchmarks/README.md``).
     max_iter : iterations per attempt (with old factors up to four times as many, as many as a
     factorization costs). refactor_rate : contraction rate above which the next step
     refactorizes while a factorization costs less than ten iterations (above that, at 0.5, and at
-    0.8 beyond forty iterations: slow contraction is then cheaper than a factorization).
+    0.8 beyond forty iterations: slow contraction is then cheaper than a factorization;
+    :mod:`petalsim.solvers.reuse`).
     max_step_cuts : step halvings before giving up.
-    projection : project velocities and accelerations on the constraint manifold after every
-        step (mass metric); ``None`` = only when ``rho_inf == 1`` (see module docstring).
+    projection : project the velocities on the velocity constraints after every step (mass
+        metric; the accelerations are left as they are); ``None`` = only when ``rho_inf == 1``
+        (:mod:`petalsim.solvers.consistent`).
     factorization_cost : the cost of a factorization in Newton iterations for the reuse
         decisions; ``None`` (default) measures both with the wall clock, so two runs are not the
         same bit for bit (the machine's load moves the decisions): they agree to the Newton
@@ -42,12 +44,13 @@ class NewtonOptions:
         moved decision moves a step cut; a number (e.g. 30) makes every decision, and so the
         run, reproducible bit for bit at a given thread count (PARDISO then runs in its
         reproducible mode, at about twice the cost of a solve; other thread counts agree to
-        round-off).
+        round-off). ``None`` takes the number in the environment variable
+        ``PETALSIM_FACTORIZATION_COST`` when it is set (:mod:`petalsim.solvers.reuse`).
     linear_solver : the sparse LU of the iteration matrix: ``"auto"`` (default: PARDISO when the
         optional ``petalsim[pardiso]`` is installed, else SuperLU), ``"superlu"`` or
         ``"pardiso"`` (:mod:`petalsim.solvers.linalg`). They agree to the Newton tolerance.
     corotate : solve with old factors in the bases of the shells rotated since the
-        factorization (see :mod:`petalsim.solvers.generalized_alpha`): far fewer factorizations
+        factorization (:mod:`petalsim.solvers.corotation`): far fewer factorizations
         when thin shells rotate. Only the iteration changes, not what it converges to.
     """
 
@@ -63,7 +66,6 @@ class NewtonOptions:
     corotate: bool = True
 
     def __post_init__(self):
-        from .linalg import LINEAR_SOLVERS
         if self.linear_solver not in LINEAR_SOLVERS:
             raise InputError(f"newton.linear_solver: must be one of {', '.join(LINEAR_SOLVERS)}, "
                              f"got {self.linear_solver!r}")
@@ -88,7 +90,7 @@ class NewtonOptions:
 
 @dataclass(frozen=True)
 class StepControl:
-    """Error-controlled step size (see :mod:`petalsim.solvers.generalized_alpha`).
+    """Error-controlled step size (:mod:`petalsim.solvers.stepping`).
 
     tol : local error tolerance per step, relative to the coordinate scales (position
         coordinates: the model length [m]; dimensionless ones: 1), RMS over the coordinates.
@@ -100,9 +102,8 @@ class StepControl:
         tighter): converging each step far below the error it is allowed to make costs
         iterations and buys nothing (DASSL's successor IDA, Hindmarsh et al. 2005, ACM TOMS
         31:363, stops Newton at 0.33 of the local error tolerance by default,
-        ``IDASetNonlinConvCoef``; 1e-2 here, in the max norm: on the elastic-hinge deployment
-        8% fewer iterations than 1e-3 with the same response to 1e-4 of its peak). 0: the
-        :class:`NewtonOptions` as given.
+        ``IDASetNonlinConvCoef``; 1e-2 here, in the max norm; its effect on the deployments:
+        ``docs/model.md``, Time integration). 0: the :class:`NewtonOptions` as given.
     """
 
     tol: float = 1e-6
@@ -122,27 +123,6 @@ class StepControl:
         if not (isinstance(f, (int, float)) and not isinstance(f, bool) and math.isfinite(f)
                 and 0.0 <= f <= 0.1):
             raise InputError(f"step_control.newton_fraction: must be in [0, 0.1], got {f!r}")
-
-
-@dataclass(frozen=True)
-class GeneralizedAlpha:
-    """Scheme parameters from the spectral radius at infinite frequency ``rho_inf`` in [0, 1]."""
-
-    rho_inf: float = 0.9
-
-    def __post_init__(self):
-        r = self.rho_inf
-        if not (isinstance(r, (int, float)) and math.isfinite(r) and 0.0 <= r <= 1.0):
-            raise InputError(f"rho_inf: must be in [0, 1], got {r!r}")
-
-    @property
-    def coefficients(self) -> tuple[float, float, float, float]:
-        """``(alpha_m, alpha_f, gamma, beta)``."""
-        r = float(self.rho_inf)
-        am = (2.0 * r - 1.0) / (r + 1.0)
-        af = r / (r + 1.0)
-        g = 0.5 + af - am
-        return am, af, g, 0.25 * (g + 0.5) ** 2
 
 
 def check_run_arguments(t_end, dt, output_every=1) -> tuple[float, float, int]:

@@ -1,13 +1,12 @@
-"""Sparse LU of the iteration matrix by Intel oneMKL PARDISO (optional: ``pip install
-petalsim[pardiso]``, which brings ``pypardiso`` and ``mkl``).
+"""Sparse factors of the iteration matrix by Intel oneMKL PARDISO (optional: ``pip install
+petalsim[pardiso]``, which brings ``pypardiso`` and ``mkl``), and the checks and fallbacks that
+make them trustworthy (:func:`factorize_checked`).
 
 PARDISO (Schenk and Gaertner 2004, Future Gener Comput Syst 20:475-487) orders the matrix by
 METIS nested dissection, scales and permutes it by a maximum weighted matching (Duff and Koster;
 so the zero multiplier block of the saddle-point matrix needs no equilibration of our own) and
-factorizes supernodes with BLAS-3 on every thread it is given. On the F-DST telescope's iteration
-matrix (7600 rows) its factors have 35% fewer nonzeros than SuperLU's, the factorization is
-10x and a solve 3-5x faster, and the max-norm residual is ~1e-10 against SuperLU's ~1e-7
-(``benchmarks/README.md``).
+factorizes supernodes with BLAS-3 on every thread it is given (its figures against SuperLU:
+``benchmarks/README.md``).
 
 Only PARDISO's C entry point is used (through ``ctypes``); ``pypardiso`` is needed just to find
 the MKL runtime library. The symbolic analysis (ordering and fill) of a matrix whose pattern is
@@ -17,14 +16,15 @@ iteration matrix of a model keeps its pattern for the whole run.
 from __future__ import annotations
 
 import ctypes
-import os
 
 import numpy as np
 import scipy.sparse as sp
 
 from .. import threads
+from .factor_check import SingularMatrixError, accurate
+from .mkl_library import library
+from .superlu import Factorization
 
-_lib = None          # (pardiso function, MKL_Set_Num_Threads, handle type) once loaded
 _MTYPE_REAL_NONSYMMETRIC = 11
 _MTYPE_REAL_SYMMETRIC_INDEFINITE = -2
 #: a matrix whose entries all equal their transposed ones to this relative difference (the
@@ -38,17 +38,12 @@ SYMMETRY_ATOL = 1e-14
 #: that was not symmetric) go back, twice as many after each ``L D L^T`` that failed (6, 12, ...;
 #: each change is a new analysis, ~4 factorizations)
 SYMMETRIC_STREAK = 3
-#: below this many rows PARDISO runs on one thread: a solve then takes ~0.1 ms, and a second
-#: thread's start-up costs more than it saves (plate benchmark: 810 rows 12% faster per step on one
-#: thread, 2754 rows 5% slower)
+#: below this many rows PARDISO runs on one thread: a solve is then so short that a second
+#: thread's start-up costs more than it saves (``benchmarks/README.md``, PARDISO threads)
 SERIAL_ROWS = 1500
-#: ... and a symmetric ``L D L^T`` below this many. Its solves in a run come from memory, not the
-#: cache (the residual in between evicts the factors), and there two threads are faster at the
-#: telescope's size (7600 rows: solves after 20 MB of other traffic 0.47-0.65 ms on two, 0.74-0.78
-#: on one; the all-petals deployment, 10 s adaptive, 3.43-3.73 s against 3.79-4.02 s in three
-#: interleaved pairs, 2 s at dt = 1 ms 6.3 / 6.5 against 7.7 / 6.7 s); a solve held in the cache
-#: (a loop of solves alone) is faster on one below ~1e4 rows, and the plate benchmark's sizes
-#: below this (810, 2754 rows) stay there
+#: ... and a symmetric ``L D L^T`` below this many: its solves in a run come from memory, not the
+#: cache (the residual in between evicts the factors), where two threads are faster from about
+#: this size on (``benchmarks/README.md``, PARDISO threads)
 SERIAL_ROWS_SYMMETRIC = 5000
 
 
@@ -57,63 +52,6 @@ def thread_count(n_rows: int, symmetric: bool = False) -> int:
     from :data:`SERIAL_ROWS`, or :data:`SERIAL_ROWS_SYMMETRIC`, rows on). A factorization's
     solves run on the threads it ran on (MKL 2025 crashed refactorizing after a solve on fewer)."""
     return 1 if n_rows < (SERIAL_ROWS_SYMMETRIC if symmetric else SERIAL_ROWS) else threads.get_threads()
-
-
-def available() -> bool:
-    """True when the MKL runtime with PARDISO can be loaded."""
-    try:
-        _library()
-    except (ImportError, OSError, AttributeError):
-        return False
-    return True
-
-
-def _mkl_runtime() -> str | None:
-    """The MKL runtime library the ``mkl`` wheel installs (``<prefix>/lib/libmkl_rt.so.N``, or
-    ``Library/bin/mkl_rt.N.dll`` on Windows), found by listing those two folders, else ``None``.
-    Without it pypardiso runs ``ctypes.util.find_library`` (a compiler or ``ldconfig``
-    subprocess) and then globs the whole installation tree recursively: 0.5 s of every process."""
-    import glob
-    import site
-    import sys
-    for base in (sys.prefix, site.USER_BASE):
-        for pattern in ("lib/libmkl_rt.so*", "lib/libmkl_rt*.dylib", "Library/bin/mkl_rt*.dll"):
-            found = sorted(glob.glob(os.path.join(base, pattern)), key=len)
-            if found:
-                return found[0]
-    return None
-
-
-#: Intel OpenMP's wait before an idle thread sleeps [ms], unless the user set ``KMP_BLOCKTIME``:
-#: at its default (200 ms) PARDISO's threads spin on the second core between solves and starve
-#: the shell kernel's thread pool (all-petals deployment, 10 s: 12.2 s wall, 9.7-10.4 s at 0)
-BLOCKTIME_MS = "0"
-
-
-def _library():
-    global _lib
-    if _lib is None:
-        # read when the OpenMP runtime starts, at MKL's first parallel region (after this)
-        os.environ.setdefault("KMP_BLOCKTIME", BLOCKTIME_MS)
-        # pypardiso looks the library up at import (it makes a solver then): point it there first
-        path = None if os.environ.get("PYPARDISO_MKL_RT") else _mkl_runtime()
-        if path is not None:
-            os.environ["PYPARDISO_MKL_RT"] = path         # pypardiso's documented override
-        try:
-            import pypardiso                  # (loads mkl_rt, sets the function prototypes)
-            probe = pypardiso.PyPardisoSolver()
-        except OSError:
-            if path is None:
-                raise
-            del os.environ["PYPARDISO_MKL_RT"]
-            path = None                       # not loadable: pypardiso's own search
-            import pypardiso
-            probe = pypardiso.PyPardisoSolver()
-        finally:
-            if path is not None:
-                del os.environ["PYPARDISO_MKL_RT"]
-        _lib = (probe._mkl_pardiso, probe.libmkl.MKL_Set_Num_Threads, probe._pt_type)
-    return _lib
 
 
 #: iterative refinement steps of a solve with factors whose pivots PARDISO had to perturb
@@ -144,7 +82,7 @@ class PardisoError(RuntimeError):
 class PardisoFactorization:
     """Factors of a square sparse matrix by PARDISO; ``solve(b)`` reuses them.
 
-    Same interface as :class:`petalsim.solvers.linalg.Factorization` (``solve``, ``nnz``,
+    Same interface as :class:`petalsim.solvers.superlu.Factorization` (``solve``, ``nnz``,
     ``settings``). The factors live in MKL's memory until the object is deleted.
     ``reproducible``: repeated solves with the same thread count give identical bits (PARDISO's
     conditional numerical reproducibility; solves cost about twice as much); without it they
@@ -154,9 +92,8 @@ class PardisoFactorization:
     pattern structurally symmetric with the whole diagonal stored) is factorized as symmetric
     indefinite, ``L D L^T`` with Bunch-Kaufman pivots inside the supernodes after the same
     matching and scaling (the iteration matrix of ANCF shells, rigid bodies and joints is the
-    saddle-point matrix ``[[S, s J^T], [s J, 0]]`` with a symmetric ``S``): on the F-DST
-    telescope (7600 rows) half the factors' nonzeros, and solves that move half the bytes
-    (``benchmarks/README.md``). With ``skew_tol`` > 0 (Newton matrices,
+    saddle-point matrix ``[[S, s J^T], [s J, 0]]`` with a symmetric ``S``): about half the
+    factors' nonzeros, and solves that move half the bytes. With ``skew_tol`` > 0 (Newton matrices,
     :data:`petalsim.solvers.linalg.NEWTON_SKEW_TOL`) so is a matrix whose skew part is below
     ``skew_tol`` of its rows' largest entries (of a CSC matrix: its columns', the rows of the
     ``A^T`` it is given as; the same for a nearly symmetric matrix): its symmetric part is
@@ -174,11 +111,11 @@ class PardisoFactorization:
         #: as the ``L D L^T`` of its symmetric part (0: symmetric to round-off only; see
         #: :data:`petalsim.solvers.linalg.NEWTON_SKEW_TOL` for Newton matrices)
         self.skew_tol = float(skew_tol)
-        fn, set_threads, pt_type = _library()
+        fn, set_threads, pt_type = library()
         self._fn, self._set_threads = fn, set_threads
         self._pt_ctype, self._pt = pt_type[0], np.zeros(64, dtype=pt_type[1])
         self.reproducible = bool(reproducible)
-        #: "metis" (nested dissection) or "amd" (minimum degree: the fallback, see linalg.factorize)
+        #: "metis" (nested dissection) or "amd" (minimum degree: the fallback, factorize_checked)
         self.ordering = ordering
         if symmetric not in ("auto", "never"):
             raise ValueError(f"symmetric: must be 'auto' or 'never', got {symmetric!r}")
@@ -197,7 +134,7 @@ class PardisoFactorization:
         self._pattern = None
         self._sym_maps = None
         self._streak = 0               # symmetric matrices in a row
-        self._ldlt_failures = 0        # L D L^T factors redone as L U (linalg.factorize)
+        self._ldlt_failures = 0        # L D L^T factors redone as L U (factorize_checked)
         self.refactorizations = 0      # numeric refactorizations since the last analysis
         self.refactor(A)
 
@@ -238,20 +175,23 @@ class PardisoFactorization:
         (``skewed`` True then), else ``(None, False)``."""
         if self._sym_maps is None:
             return None, False
-        from ._residual_numba import symmetric_upper
+        from ._residual_numba import symmetric_upper     # (numba is loaded at first use)
         transposed, upper, _, _ = self._sym_maps
         out = np.empty(upper.size)
         found = symmetric_upper(data, self._pattern[0], transposed, upper, SYMMETRY_RTOL, SYMMETRY_ATOL,
                                 self.skew_tol, out)
         return (out, found == 2) if found else (None, False)
 
-    def refactor(self, A: sp.spmatrix, symmetric: bool = True) -> "PardisoFactorization":
+    def refactor(self, A: sp.spmatrix, symmetric: bool = True,
+                 skew_tol: float | None = None) -> "PardisoFactorization":
         """Factorize ``A`` in place of the current factors (the symbolic analysis is kept when
         ``A`` has the pattern, and the symmetry, of the last matrix); returns ``self``.
         ``symmetric=False``: ``L U`` even if ``A`` is symmetric (the ``L D L^T`` of this matrix
-        failed: :func:`petalsim.solvers.linalg.factorize`); the next ``L D L^T`` waits for twice
-        as many symmetric matrices in a row as the last."""
-        from .linalg import SingularMatrixError
+        failed: :func:`factorize_checked`); the next ``L D L^T`` waits for twice as many
+        symmetric matrices in a row as the last. ``skew_tol``: a new :attr:`skew_tol` (``None``:
+        kept)."""
+        if skew_tol is not None:
+            self.skew_tol = float(skew_tol)
         # a CSC matrix is the CSR matrix of A^T: factorized as given, solved transposed
         transposed = sp.isspmatrix_csc(A)
         if not (transposed or sp.isspmatrix_csr(A)):
@@ -314,9 +254,8 @@ class PardisoFactorization:
             raise SingularMatrixError(str(exc)) from None
         self._analysed = True
         self.perturbed_pivots = int(self._iparm[13])
-        # perturbed pivots: refine every solve (up to REFINE_STEPS, stopping at round-off); the
-        # two automatic steps left residuals of 1e-3 on the telescope's first Newton matrix
-        # (one pivot of a bracket's bond), 10 reach 5e-16 (a rank-one error refines away fast)
+        # perturbed pivots: refine every solve (up to REFINE_STEPS, stopping at round-off; the
+        # error of a few perturbed pivots is of low rank and refines away fast)
         self._iparm[7] = REFINE_STEPS if self.perturbed_pivots else 0
         return self
 
@@ -360,13 +299,13 @@ class PardisoFactorization:
         return self._call(33, b)
 
     def residual(self, b: np.ndarray, x: np.ndarray) -> float | None:
-        """For ``L D L^T`` factors, the relative residual (as :func:`petalsim.solvers.linalg.
-        _accurate`) of ``x`` against the symmetric matrix they factorize, which is a Newton
+        """For ``L D L^T`` factors, the relative residual (as
+        :func:`petalsim.solvers.factor_check.accurate`) of ``x`` against the symmetric matrix they factorize, which is a Newton
         matrix's symmetric part when its skew part was within :attr:`skew_tol`; ``None`` for
         ``L U`` factors (of the given matrix itself)."""
         if not self.symmetric:
             return None
-        from ._residual_numba import relative_residual_upper
+        from ._residual_numba import relative_residual_upper     # (numba loaded at first use)
         return float(relative_residual_upper(self._indptr, self._indices, self._data, x, b))
 
     @property
@@ -386,3 +325,51 @@ class PardisoFactorization:
             self._release()
         except Exception:                  # interpreter shutdown: MKL frees its memory anyway
             pass
+
+
+#: largest max-norm residual (relative to |A| |x| + |b|) of PARDISO factors with perturbed pivots
+PERTURBED_CHECK_TOL = 1e-10
+
+
+def check_tolerance(fac: PardisoFactorization) -> float:
+    """The residual factors must meet: those with perturbed pivots (refined by each solve) must
+    be nearly exact, as residuals up to ~1e-4 slow Newton to a crawl."""
+    return PERTURBED_CHECK_TOL if fac.perturbed_pivots else Factorization.check_tol
+
+
+def _trusted(A, fac: PardisoFactorization) -> bool:
+    return accurate(A, fac.solve, check_tolerance(fac), fac.residual)
+
+
+def factorize_checked(A: sp.spmatrix, previous=None, reproducible: bool = False,
+                      skew_tol: float = 0.0):
+    """PARDISO's factors of ``A``, checked on a random right-hand side every time (a solve and
+    two products), with the fallbacks in order: ``L D L^T`` factors that fail are redone as
+    ``L U`` (``L D L^T`` pivots only inside supernodes); factors that still fail with METIS
+    ordering (static pivoting can be wrong with no pivot reported perturbed) are redone with
+    minimum-degree ordering (slower solves, so the next call tries METIS again), then by SuperLU
+    (:class:`~petalsim.solvers.superlu.Factorization`). ``previous``: factors this call may
+    reuse (their symbolic analysis, when they have METIS ordering and the same
+    ``reproducible``)."""
+    reuse = (isinstance(previous, PardisoFactorization) and previous.reproducible == reproducible
+             and previous.ordering == "metis")
+    fac = previous if reuse else None
+    try:
+        fac = previous.refactor(A, skew_tol=skew_tol) if reuse else \
+            PardisoFactorization(A, reproducible, skew_tol=skew_tol)
+        if _trusted(A, fac):
+            return fac
+    except SingularMatrixError:
+        if fac is None or not fac.symmetric:      # as before L D L^T: the caller's to handle
+            raise
+    if fac.symmetric:
+        try:
+            fac = fac.refactor(A, symmetric=False)
+            if _trusted(A, fac):
+                return fac
+        except SingularMatrixError:
+            pass
+    fac = PardisoFactorization(A, reproducible, ordering="amd", symmetric="never")
+    if _trusted(A, fac):
+        return fac
+    return Factorization(A)
