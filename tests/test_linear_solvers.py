@@ -344,13 +344,48 @@ def test_missing_pardiso_is_one_line_before_any_file(monkeypatch, tmp_path, caps
     assert not (tmp_path / "out").exists()
 
 
-def test_superlu_factorization_is_the_fallback():
-    """A factorization the PARDISO check would reject falls back to SuperLU: exercised with the
-    SuperLU path directly on a small nonsymmetric matrix (residual 1e-14)."""
-    A = sp.csc_matrix(np.array([[4.0, 1.0, 0.0], [2.0, 5.0, 1.0], [0.0, 1.0, 3.0]]))
-    b = np.array([1.0, 2.0, 3.0])
-    x = linalg.factorize(A, "superlu").solve(b)
-    assert np.abs(A @ x - b).max() < 1e-14
+@needs_pardiso
+def test_pardiso_factors_that_solve_wrong_fall_back_to_superlu(monkeypatch):
+    """PARDISO factors whose solves are 1e-3 off in every ordering and form (``L D L^T``, ``L U``,
+    minimum degree) fail their check each time: :func:`linalg.factorize` returns SuperLU's,
+    which solve the nonsymmetric matrix to 1e-12 of the dense solution."""
+    rng = np.random.default_rng(3)
+    A = sp.csc_matrix(sp.random(80, 80, density=0.08, random_state=6) + sp.diags(rng.uniform(2, 3, 80)))
+    b = rng.standard_normal(80)
+    tried = []
+
+    class Wrong(pardiso.PardisoFactorization):
+        def solve(self, b):
+            tried.append((self.ordering, self.symmetric))
+            return (1.0 + 1e-3) * super().solve(b)
+
+    monkeypatch.setattr(pardiso, "PardisoFactorization", Wrong)
+    fac = linalg.factorize(A, "pardiso")
+    assert isinstance(fac, linalg.Factorization)
+    assert [o for o, _ in tried] == ["metis", "amd"]          # (A is not symmetric: no L D L^T)
+    x_ref = np.linalg.solve(A.toarray(), b)
+    np.testing.assert_allclose(fac.solve(b), x_ref, rtol=0, atol=1e-12 * np.abs(x_ref).max())
+
+
+def test_superlu_falls_back_to_colamd_when_minimum_degree_is_inaccurate(monkeypatch):
+    """SuperLU's first setting (minimum degree, diagonal pivots) is checked on a random
+    right-hand side; rejected, the matrix is factorized again with COLAMD and partial pivoting,
+    which is kept without a check, and solves to 1e-12 of the dense solution."""
+    from petalsim.solvers import superlu
+    rng = np.random.default_rng(5)
+    A = sp.csc_matrix(sp.random(60, 60, density=0.1, random_state=7) + sp.diags(rng.uniform(1, 2, 60)))
+    b = rng.standard_normal(60)
+    checked = []
+
+    def rejecting(M, solve, tol, residual=None):
+        checked.append(tol)
+        return False
+    monkeypatch.setattr(superlu, "accurate", rejecting)
+    fac = superlu.Factorization(A)
+    assert checked == [superlu.Factorization.check_tol]
+    assert fac.settings is superlu.ATTEMPTS[-1] and fac.settings["permc_spec"] == "COLAMD"
+    x_ref = np.linalg.solve(A.toarray(), b)
+    np.testing.assert_allclose(fac.solve(b), x_ref, rtol=0, atol=1e-12 * np.abs(x_ref).max())
 
 
 @needs_pardiso
