@@ -277,7 +277,7 @@ def bench_scaling(quick):
         row = {"n": n, "n_coordinates": N, "compile_s": t_compile, "run_s": t_run,
                "per_step_s": float(np.mean(times)), "median_step_s": float(np.median(times)),
                "factorizations": b[1] - a[1], "window": window, "newton_per_step": (b[2] - a[2]) / window,
-               "factorization_s": integ._t_fact, "lu_nnz": integ._lu.nnz}
+               "factorization_s": integ.reuse.t_fact, "lu_nnz": integ.iteration.factors.nnz}
         rows.append(row)
         print(f"  scaling n={n}: N={N} {1e3 * row['per_step_s']:.2f} ms/step", flush=True)
         del s, model, integ

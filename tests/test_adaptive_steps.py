@@ -114,7 +114,7 @@ def test_newton_stops_at_a_fraction_of_the_step_tolerance():
 def test_interpolated_state_is_exact_for_cubics():
     """Cubic Hermite inside a step: q from (q, q') and q' from (q', q'') at both ends, so a cubic
     q(t) (quadratic q') is reproduced exactly; q'', a and the multipliers are linear."""
-    from petalsim.solvers.generalized_alpha import interpolate_state
+    from petalsim.solvers.dense_output import interpolate_state
     from petalsim.solvers.record import State
     rng = np.random.default_rng(3)
     c = rng.normal(size=(4, 5))

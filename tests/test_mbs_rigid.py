@@ -82,7 +82,7 @@ def test_double_pendulum_energy_drift_rho_one():
     """Undamped double pendulum (1 m links at 0.5 and 1.0 rad from the vertical), rho_inf = 1.
 
     With rho_inf = 1 the velocities are projected on the hidden constraints every step (see
-    petalsim.solvers.generalized_alpha). The energy error of the scheme oscillates with O(dt^2)
+    petalsim.solvers.consistent). The energy error of the scheme oscillates with O(dt^2)
     amplitude; its secular drift (least-squares slope times 10 s) stays below 1e-6 of the
     largest kinetic energy.
     """

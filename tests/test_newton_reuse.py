@@ -120,29 +120,57 @@ def test_reuse_backoff_doubles_and_resets():
     assert costs.fresh_steps == 3               # (the cheap failure counted in the backoff)
 
 
-def test_failed_reuse_makes_the_next_steps_start_fresh(monkeypatch):
-    """Every attempt with old factors fails (and, by a clock that stands still, costs as much as
-    a factorization): reuse is tried again at steps 1, 3, 7, 15, 31 and 63, every other step
-    starts with fresh factors, and each failure is retried fresh within its step."""
-    monkeypatch.delenv(COST_VARIABLE)
-    s, _, _ = _pendulum()
-    p = s.compile()
-    integ = Integrator(p, GeneralizedAlpha(0.9), NewtonOptions(linear_solver="superlu"), clock=lambda: 0.0)
+def _refusing_old_factors(monkeypatch, integ, refuse):
+    """Make every attempt with old factors at a step ``refuse(k)`` selects fail; returns the
+    ``(step, fresh)`` of every attempt."""
     calls = []
     real = newton_module.Newton.attempt
 
     def attempt(self, st, h, fresh):
-        calls.append((integ.stats["n_steps"] + 1, fresh))
-        if not fresh:
+        k = integ.stats["n_steps"] + 1
+        calls.append((k, fresh))
+        if not fresh and refuse(k):
             raise newton_module.StepFailure("old factors refused")
         return real(self, st, h, fresh)
     monkeypatch.setattr(newton_module.Newton, "attempt", attempt)
+    return calls
+
+
+def _still_clock_pendulum(monkeypatch):
+    """The pendulum with a clock that stands still: every failed attempt costs as much as a
+    factorization (nothing), so each one sets the backoff."""
+    monkeypatch.delenv(COST_VARIABLE)
+    s, _, _ = _pendulum()
+    p = s.compile()
+    return p, Integrator(p, GeneralizedAlpha(0.9), NewtonOptions(linear_solver="superlu"), clock=lambda: 0.0)
+
+
+def test_failed_reuse_makes_the_next_steps_start_fresh(monkeypatch):
+    """Every attempt with old factors fails: reuse is tried again at steps 1, 3, 7, 15, 31 and
+    63, every other step starts with fresh factors, and each failure is retried fresh within its
+    step."""
+    p, integ = _still_clock_pendulum(monkeypatch)
+    calls = _refusing_old_factors(monkeypatch, integ, lambda k: True)
     rec = integ.run(p.q0, p.v0, 0.07, 1e-3)
     assert rec.status.success and rec.stats["n_steps"] == 70
-    reused = [k for k, fresh in calls if not fresh]
-    assert reused == [1, 3, 7, 15, 31, 63]
+    assert [k for k, fresh in calls if not fresh] == [1, 3, 7, 15, 31, 63]
     assert rec.stats["n_retries"] == 6 and rec.stats["n_rejected"] == 0
     assert len(calls) == 70 + 6
+
+
+def test_a_step_converged_on_old_factors_resets_the_backoff(monkeypatch):
+    """Old factors refused at steps 1, 3 and 20 only: steps 2 and 4-6 start fresh (backoff 1,
+    then 3), step 7 converges on old factors, so after the failure at step 20 only step 21
+    starts fresh (backoff 1 again, not 7)."""
+    p, integ = _still_clock_pendulum(monkeypatch)
+    calls = _refusing_old_factors(monkeypatch, integ, lambda k: k in (1, 3, 20))
+    rec = integ.run(p.q0, p.v0, 0.03, 1e-3)
+    assert rec.status.success and rec.stats["n_steps"] == 30
+    first = {}
+    for k, fresh in calls:
+        first.setdefault(k, fresh)
+    assert sorted(k for k, fresh in first.items() if fresh) == [2, 4, 5, 6, 21]
+    assert rec.stats["n_retries"] == 3
 
 
 def test_h_max_bounds_the_error_controlled_steps():

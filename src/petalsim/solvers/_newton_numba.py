@@ -1,4 +1,4 @@
-"""Numba kernels of the Newton iteration in :mod:`petalsim.solvers.generalized_alpha`."""
+"""Numba kernels of the Newton iteration (:mod:`petalsim.solvers.newton`, :mod:`petalsim.solvers.corotation`)."""
 from __future__ import annotations
 
 import math

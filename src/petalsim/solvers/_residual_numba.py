@@ -1,4 +1,4 @@
-"""Numba kernels of the factor check in :func:`petalsim.solvers.linalg._accurate` and of
+"""Numba kernels of the factor check in :func:`petalsim.solvers.factor_check.accurate` and of
 PARDISO's symmetry test (:meth:`petalsim.solvers.pardiso.PardisoFactorization.refactor`)."""
 from __future__ import annotations
 
@@ -23,7 +23,6 @@ def _worst_ratio(r, s):  # pragma: no cover - compiled
 def relative_residual(indptr, indices, data, x, b, csc):  # pragma: no cover - compiled
     """``max_i |(A x - b)_i| / ((|A| |x|)_i + |b_i|)`` for ``A`` in CSR (``csc`` False) or CSC
     arrays: ``A x`` and ``|A| |x|`` accumulated in one pass over the entries."""
-    n = b.size
     r, s = -b, np.abs(b)                 # A x - b and |A| |x| + |b|, accumulated below
     n_outer = indptr.size - 1
     if csc:                              # column j: rows indices[k]
@@ -50,7 +49,6 @@ def relative_residual_upper(indptr, indices, data, x, b):  # pragma: no cover - 
     """:func:`relative_residual` of the symmetric matrix whose upper triangle (diagonal included)
     is the CSR ``indptr, indices, data``: each off-diagonal entry acts on both its row and its
     column."""
-    n = b.size
     r, s = -b, np.abs(b)                 # A x - b and |A| |x| + |b|, accumulated below
     for i in range(n):
         for k in range(indptr[i], indptr[i + 1]):
