@@ -4,26 +4,19 @@ machine's), the backoff after failed reuse (1, 3, 7, ... steps fresh), ``StepCon
 steps rejected by their error estimate, and the give-up after too many step cuts."""
 import numpy as np
 import pytest
-from scipy.integrate import solve_ivp
 
 import petalsim as ps
 from petalsim.solvers import NewtonOptions, StepControl, Status
 from petalsim.solvers import newton as newton_module
 from petalsim.solvers.generalized_alpha import GeneralizedAlpha, Integrator
 from petalsim.solvers.reuse import COST_VARIABLE, MAX_FRESH_STEPS, ReuseCosts
+from test_adaptive_steps import _pendulum as _pendulum_and_reference
 from test_linear_solvers import _hub_and_plate
 
 
-def _pendulum(phi0=2.8, l=0.5, m=2.0, Iyy=0.1, t_end=2.0):
-    """A rigid pendulum on a revolute joint and its minimal-coordinate reference (DOP853)."""
-    s = ps.System(gravity=(0.0, 0.0, -9.81))
-    d = np.array([np.sin(phi0), 0.0, -np.cos(phi0)])
-    c, sn = np.cos(np.pi / 2 - phi0), np.sin(np.pi / 2 - phi0)
-    link = s.add_rigid_body(m, np.diag([0.01, Iyy, Iyy]), l * d, orientation=[[c, 0, sn], [0, 1, 0], [-sn, 0, c]])
-    hinge = s.add_revolute(s.ground, link, (0.0, 0.0, 0.0), (0.0, 1.0, 0.0))
-    Ip = Iyy + m * l * l
-    ref = solve_ivp(lambda t, y: [y[1], -m * 9.81 * l * np.sin(y[0]) / Ip], (0.0, t_end), [phi0, 0.0],
-                    method="DOP853", rtol=1e-12, atol=1e-12, dense_output=True)
+def _pendulum():
+    """The rigid pendulum of test_adaptive_steps and its reference angle ``t -> angle``."""
+    s, hinge, ref, phi0 = _pendulum_and_reference()
     return s, hinge, lambda t: phi0 - ref.sol(t)[0]
 
 
@@ -48,6 +41,11 @@ def _hub_and_plate_run(newton, clock=None, t_end=0.1, torque=0.4):
     rec = integ.run(p.q0, p.v0, t_end, 1e-3, 10)
     assert rec.status.success, rec.message
     return integ, rec
+
+
+def test_the_integrator_takes_a_declared_problem():
+    with pytest.raises(ps.InputError, match="problem: must be a petalsim.solvers.Problem"):
+        Integrator(object(), GeneralizedAlpha(0.9), NewtonOptions())
 
 
 def test_the_suite_runs_with_counted_reuse_by_default():
@@ -178,7 +176,7 @@ def test_h_max_bounds_the_error_controlled_steps():
     ``h_max`` = 3 ms none is longer, more are taken, and the angle still meets the reference."""
     steps = {}
     for h_max in (None, 3e-3):
-        s, hinge, ref = _pendulum(t_end=1.0)
+        s, hinge, ref = _pendulum()
         out = s.simulate(1.0, 1e-3, output_every=20, newton=NewtonOptions(tol=1e-12),
                          step_control=StepControl(1e-4, h_max=h_max))
         assert out.success
@@ -194,7 +192,7 @@ def test_steps_above_the_error_tolerance_are_retaken_smaller():
     """A first step of dt = 50 ms on the pendulum at a step tolerance of 1e-7: its error
     estimate is far above the tolerance, so it is rejected and retaken at most 0.2 of the size
     it was (its estimate asks for less), and the run meets the reference to 1e-3 rad."""
-    s, hinge, ref = _pendulum(t_end=1.0)
+    s, hinge, ref = _pendulum()
     out = s.simulate(1.0, 5e-2, output_every=2, newton=NewtonOptions(tol=1e-12),
                      step_control=StepControl(1e-7))
     assert out.success

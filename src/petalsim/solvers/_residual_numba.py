@@ -49,6 +49,7 @@ def relative_residual_upper(indptr, indices, data, x, b):  # pragma: no cover - 
     """:func:`relative_residual` of the symmetric matrix whose upper triangle (diagonal included)
     is the CSR ``indptr, indices, data``: each off-diagonal entry acts on both its row and its
     column."""
+    n = b.size
     r, s = -b, np.abs(b)                 # A x - b and |A| |x| + |b|, accumulated below
     for i in range(n):
         for k in range(indptr[i], indptr[i + 1]):
