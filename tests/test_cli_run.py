@@ -1,6 +1,6 @@
 """Tests of ``petalsim run / presets / schema`` with a fake simulation core.
 
-The fake stands in for ``petalsim.fdst.run.run_scenario`` and ``petalsim.fdst.metrics.VARIABLES``
+The fake stands in for ``petalsim.fdst.run.run_scenario`` and the ``VARIABLES`` it writes
 (the contract: ``run_scenario(scenario, *, on_output, should_stop, newton) -> RunSummary``; frames
 with ``time``, ``values``, ``surface`` and, on the first frame, ``mesh_cells``), so these tests
 check the run-and-write layer and the CLI's wiring (validation, files, exit codes, Ctrl-C) without
@@ -16,7 +16,6 @@ import textwrap
 import time
 import types
 import xml.etree.ElementTree as ET
-from dataclasses import dataclass
 from pathlib import Path
 
 import meshio
@@ -30,7 +29,6 @@ from petalsim.fdst.scenario import load_scenario
 
 FAKE_BACKEND = textwrap.dedent('''
     import os, signal, time
-    from dataclasses import dataclass
     import numpy as np
 
     VARIABLES = {
@@ -43,20 +41,7 @@ FAKE_BACKEND = textwrap.dedent('''
     }
     BEHAVIOUR = {"mode": "complete", "after": 3, "sleep": 0.0}
 
-    @dataclass
-    class Frame:
-        time: float
-        step: int
-        values: dict
-        surface: tuple | None = None
-        mesh_cells: tuple | None = None
-
-    @dataclass
-    class RunSummary:
-        status: str
-        message: str
-        n_steps: int
-        wall_time: float
+    from petalsim.fdst.stream import Frame, RunSummary
 
     QUADS = np.array([[0, 1, 4, 3], [1, 2, 5, 4]])
     PTS = np.array([[x, y, 0.0] for y in (0.0, 0.1) for x in (0.0, 0.1, 0.2)])
@@ -93,15 +78,14 @@ FAKE_BACKEND = textwrap.dedent('''
 
 @pytest.fixture
 def backend(monkeypatch):
-    """Install the fake core as petalsim.fdst.run.run_scenario and its variables as
-    petalsim.fdst.metrics.VARIABLES."""
-    import petalsim.fdst.metrics as metrics
+    """Install the fake core as petalsim.fdst.run.run_scenario and its variables as the
+    VARIABLES the run writes."""
     import petalsim.fdst.run as run_mod
     mod = types.ModuleType("fake_core")
     monkeypatch.setitem(sys.modules, "fake_core", mod)
     exec(FAKE_BACKEND, mod.__dict__)
     monkeypatch.setattr(run_mod, "run_scenario", mod.run_scenario)
-    monkeypatch.setattr(metrics, "VARIABLES", mod.VARIABLES)
+    monkeypatch.setattr(run_mod, "VARIABLES", mod.VARIABLES)
     monkeypatch.setattr(run_mod, "build_checked", lambda sc: None)      # the fake core needs no model
     return mod
 
@@ -193,13 +177,13 @@ def test_ctrl_c_in_a_real_process(tmp_path):
     script = tmp_path / "child.py"
     script.write_text(textwrap.dedent(f'''
         import sys, types
-        import petalsim.fdst.run as run_mod, petalsim.fdst.metrics as met
+        import petalsim.fdst.run as run_mod
         mod = types.ModuleType("fake_core")
         sys.modules["fake_core"] = mod
         exec({FAKE_BACKEND!r}, mod.__dict__)
         mod.BEHAVIOUR["sleep"] = 0.02
         run_mod.run_scenario = mod.run_scenario
-        met.VARIABLES = mod.VARIABLES
+        run_mod.VARIABLES = mod.VARIABLES
         from petalsim import cli
         sys.exit(cli.main(sys.argv[1:]))
     '''))

@@ -1,6 +1,6 @@
 """The default mesh is converged: mesh studies of what the telescope reports.
 
-Nested refinement (petalsim.verify.convergence): the default mesh, twice and four times finer in
+Nested refinement (petalsim.fdst.convergence): the default mesh, twice and four times finer in
 every direction, Richardson estimates from the three. Tolerances are the requirements the
 default mesh was chosen by (docs in README, "Mesh convergence").
 """
@@ -8,7 +8,7 @@ import math
 
 import pytest
 
-from petalsim.verify import convergence as cv
+from petalsim.fdst import convergence as cv
 
 
 def test_richardson_recovers_a_known_order():

@@ -5,9 +5,9 @@ import xarray as xr
 
 from petalsim.cli import main
 from petalsim.fdst.presets import get_preset
-from petalsim.fdst.run import run_scenario
+from petalsim.fdst.stream import run_scenario
 from petalsim.units import nmm_per_deg_to_nm_per_rad, nmms_per_deg_to_nms_per_rad
-from petalsim.verify.rigid_petal import elastic_hinge_history, petal_inertia
+from petalsim.fdst.rigid_petal import elastic_hinge_history, petal_inertia
 
 COARSE = {"mesh": {"center_n": 4, "center_n_radial": 2, "center_ratio": 1.0, "petal_n_radial": 2,
                    "petal_n_circ": 4, "petal_ratio": 1.0}, "output": {"every": 5, "vtu_every": 0}}
@@ -117,9 +117,9 @@ def test_default_bracket_mass_changes_no_reported_figure():
 
 def _frames(sc, batch, monkeypatch, **kwargs):
     """Frames of ``sc`` made in groups of ``batch`` (deterministic Newton reuse, SuperLU)."""
-    import petalsim.fdst.run as fdst_run
+    import petalsim.fdst.stream as fdst_stream
     from petalsim.solvers.generalized_alpha import NewtonOptions
-    monkeypatch.setattr(fdst_run, "OUTPUT_BATCH", batch)
+    monkeypatch.setattr(fdst_stream, "OUTPUT_BATCH", batch)
     frames = []
     summary = run_scenario(sc, on_output=frames.append,
                            newton=NewtonOptions(factorization_cost=30.0, linear_solver="superlu"), **kwargs)
@@ -160,14 +160,14 @@ def test_frames_made_in_groups_equal_frames_made_one_by_one(monkeypatch):
 def test_a_stop_or_an_error_keeps_every_output_so_far(monkeypatch):
     """A stop after 21 outputs (not a multiple of the group) keeps 21 frames; an error raised by
     ``on_output`` at the 21st frame reaches the caller as that error, after the 20 before it."""
-    import petalsim.fdst.run as fdst_run
+    import petalsim.fdst.stream as fdst_stream
     sc = get_preset("all-petals").updated({**COARSE, "simulation": {"t_end": 0.2, "dt": 2e-3},
                                            "output": {"every": 1, "vtu_every": 0}})
     calls = [0]
 
     def stop():
         calls[0] += 1
-        return calls[0] >= fdst_run.OUTPUT_BATCH + 5
+        return calls[0] >= fdst_stream.OUTPUT_BATCH + 5
     frames, summary = _frames(sc, 16, monkeypatch, should_stop=stop)
     assert summary.status == "interrupted"
     assert len(frames) == calls[0] == 21 == summary.frames

@@ -13,8 +13,8 @@ import pytest
 import xarray as xr
 
 from petalsim.io.netcdf import ResultsWriter, open_results
-from petalsim.io.vtk import MirrorAnimation
-from petalsim.plots import write_plots
+from petalsim.fdst.animation import MirrorAnimation
+from petalsim.fdst.plots import write_plots
 from petalsim.progress import ProgressBar, format_duration
 
 SPEC = {
@@ -75,7 +75,7 @@ def test_writer_context_manager_records_failure(tmp_path):
 CHILD = textwrap.dedent("""
     import sys, numpy as np
     from petalsim.io.netcdf import ResultsWriter
-    from petalsim.io.vtk import MirrorAnimation
+    from petalsim.fdst.animation import MirrorAnimation
     out = sys.argv[1]
     spec = {"hinge_angle": (("petal",), "rad", "a"), "opening_radius": ((), "m", "r")}
     w = ResultsWriter(out + "/results.nc", spec, attrs={"scenario": "x"}, flush_interval=0, flush_frames=1)

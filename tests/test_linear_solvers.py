@@ -200,7 +200,7 @@ def test_elastic_hinge_newton_matrices_are_factorized_as_ldlt(monkeypatch):
     ``c g (H q')^T`` and the brackets' inertial tangent) but within ``NEWTON_SKEW_TOL``: every
     one of a coarse deployment's is factorized as ``L D L^T`` (the same run as by SuperLU to
     1e-10: test_telescope_by_pardiso_matches_superlu_and_one_thread)."""
-    from petalsim.fdst.run import build_checked
+    from petalsim.fdst.inputs import build_checked
     strict, ldlt = [], []
 
     def recording(A, *args, **kwargs):
@@ -299,7 +299,7 @@ def test_telescope_iteration_matrix_is_symmetric(monkeypatch):
     at these rates are below 1e-14 of the largest entry), so PARDISO may factorize it as
     ``L D L^T``; a hybrid-coordinate petal's gyroscopic coupling makes it nonsymmetric once the
     petal moves."""
-    from petalsim.fdst.run import build_checked
+    from petalsim.fdst.inputs import build_checked
     sc = ps.get_preset("all-petals").updated(COARSE)
     made = []
 

@@ -9,7 +9,7 @@ import petalsim as ps
 from petalsim.fdst.methods import compare, plot_q0_by_method
 from petalsim.fdst.model import build_geometry, build_laminate
 from petalsim.shell_model import ShellModel
-from petalsim.verify.convergence import refined_mesh_spec
+from petalsim.fdst.convergence import refined_mesh_spec
 
 
 def q0_deflection(sc, method, level=1):

@@ -7,7 +7,7 @@ import pytest
 
 import petalsim as ps
 from petalsim import threads
-from petalsim.fdst.run import run_scenario
+from petalsim.fdst.stream import run_scenario
 from petalsim.solvers import NewtonOptions
 
 COARSE = {"mesh": {"center_n": 4, "center_n_radial": 1, "petal_n_radial": 2, "petal_n_circ": 4},

@@ -280,7 +280,7 @@ def test_servo_breakpoints_reach_the_compiled_model():
     """The times where a servo law is not smooth (its start and end; a table's knots) and an
     elastic release's (the release and the end of its ramp) are the compiled model's breakpoints,
     shifted by each petal's start time: adaptive steps end there."""
-    from petalsim.fdst.run import build_checked
+    from petalsim.fdst.inputs import build_checked
     from petalsim.fdst.scenario import servo_breakpoints
     coarse = {"mesh": {"center_n": 4, "center_n_radial": 1, "center_ratio": 1.0, "petal_n_radial": 1,
                        "petal_n_circ": 4, "petal_ratio": 1.0, "quadrature": 3}}

@@ -12,7 +12,7 @@ import pytest
 
 import petalsim as ps
 from petalsim.cli import main
-from petalsim.sweep import compute_metrics, load_sweep, run_point, settling_times
+from petalsim.fdst.sweep import compute_metrics, load_sweep, run_point, settling_times
 
 # a very coarse, very short elastic-hinge run (about a second each)
 TINY = {

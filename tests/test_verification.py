@@ -33,7 +33,7 @@ def test_hemisphere_mesh_convergence_is_monotone_and_converges():
 
 
 def test_verify_cli_writes_json(tmp_path, monkeypatch):
-    from petalsim.verify import convergence
+    from petalsim.fdst import convergence
     monkeypatch.setattr(cases, "CASES", (cases.t300_reduced_stiffness, cases.rigid_body_motion))
     full_table = cases.hemisphere_convergence
     monkeypatch.setattr(cases, "hemisphere_convergence", lambda: full_table(ns=(4,)))

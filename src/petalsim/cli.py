@@ -26,6 +26,7 @@ import time
 from pathlib import Path
 
 from .errors import InputError
+from .io.folders import check_output_folder, output_folder
 
 
 def _cmd_verify(args) -> int:
@@ -47,7 +48,7 @@ def _cmd_verify(args) -> int:
     table = cases.hemisphere_convergence()
     for n, ndof, uf, ur, err in table:
         print(f"{n:>7d} {ndof:>7d} {uf:>12.6f} {ur:>15.6f} {err:>12.2e}")
-    from .verify import convergence
+    from .fdst import convergence
     print("\nTelescope mesh convergence (default mesh, twice and four times finer; Richardson):")
     rows = convergence.clamped_petal() + convergence.center_on_hub() + convergence.deployed_modes()
     runs = []
@@ -105,7 +106,7 @@ def _scenario_arg(args):
 
 def _load_scenario_for_run(args):
     """Validate everything the run needs; raises InputError (one line) before anything is written."""
-    from .fdst.run import resolve_scenario
+    from .fdst.inputs import resolve_scenario
 
     sc = _scenario_arg(args)
     if getattr(args, "fast", False):
@@ -129,13 +130,8 @@ def _load_scenario_for_run(args):
         raise InputError("--out DIR is required (or --save-scenario FILE alone to only write the scenario)")
     out = Path(args.out) if args.out is not None else None
     if out is not None:
-        if out.exists() and not out.is_dir():
-            raise InputError(f"--out: {out} exists and is not a directory")
-        if not out.exists() and not out.parent.is_dir():
-            raise InputError(f"--out: the parent directory of {out} does not exist")
-        if out.is_dir() and any(out.iterdir()) and not args.force:
-            raise InputError(f"--out: {out} is not empty; choose another folder or add --force to "
-                             "replace the results of an earlier run there")
+        check_output_folder(out, force=args.force, field="--out",
+                            hint="add --force to replace the results of an earlier run there")
     if args.save_scenario is not None:
         save = Path(args.save_scenario)
         if save.is_dir() or not save.parent.is_dir():
@@ -177,7 +173,8 @@ class _StopRequest:
 def _cmd_run(args) -> int:
     import warnings
 
-    from .fdst.run import format_summary, run
+    from .fdst.run import run
+    from .fdst.summary import format_summary
     from .progress import format_duration
 
     from .threads import set_threads
@@ -238,9 +235,7 @@ def _cmd_modes(args) -> int:
 
     sc = _scenario_arg(args)
     if args.out is not None:
-        out = Path(args.out)
-        if out.exists() and not out.is_dir() or not out.exists() and not out.parent.is_dir():
-            raise InputError(f"--out: cannot write into {out} (not a folder, or its parent does not exist)")
+        output_folder(args.out, field="--out")
     angle = None if args.at_angle is None else deg_to_rad(args.at_angle)
     try:
         ds = modes(sc, at_angle=angle, deployed=args.deployed, count=args.count, out=args.out,
@@ -257,7 +252,7 @@ def _cmd_modes(args) -> int:
 
 
 def _cmd_sweep(args) -> int:
-    from .sweep import load_sweep, sweep
+    from .fdst.sweep import load_sweep, sweep
 
     load_sweep(args.sweep)                          # a bad sweep file: one line, nothing written
     if args.workers is not None and args.workers < 1:
@@ -283,7 +278,7 @@ def _cmd_paper(args) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from . import __version__
+    from ._version import __version__
     p = argparse.ArgumentParser(prog="petalsim", description="Deployment dynamics of flexible "
                                 "segmented space-telescope mirrors (ANCF shells, multibody).")
     p.add_argument("--version", action="version", version=f"petalsim {__version__}")

@@ -227,7 +227,7 @@ class ShellModel:
         return solve_path(residual_tangent, F, T.shape[1], steps=steps, method=method,
                           max_load=max_load, control=ctrl, tol=tol, max_iter=max_iter,
                           scale=scale, arc_length=arc_length,
-                          expand=lambda z: q0 + T @ z, n_nodes=self.mesh.n_nodes)
+                          expand=lambda z: q0 + T @ z)
 
     def solve_linear(self, load_factor: float = 1.0) -> np.ndarray:
         """Linear static solution about the reference: full coordinates ``q (n_dof,)``."""

@@ -54,7 +54,7 @@ def _lu(K):
 
 
 def solve_path(residual_tangent, F, n, *, steps, method, max_load, control, tol, max_iter, scale,
-               arc_length, expand, n_nodes) -> StaticResult:
+               arc_length, expand) -> StaticResult:
     z = np.zeros(n)
     lam = 0.0
     out_lam, out_q, out_it = [], [], []

@@ -19,19 +19,6 @@ def deg_to_rad(x):
     return np.asarray(x, dtype=float) * DEG if np.ndim(x) else float(x) * DEG
 
 
-def rad_to_deg(x):
-    """Radians -> degrees (scalars or arrays)."""
-    return np.asarray(x, dtype=float) / DEG if np.ndim(x) else float(x) / DEG
-
-
-def mm_to_m(x):
-    return np.asarray(x, dtype=float) * MM if np.ndim(x) else float(x) * MM
-
-
-def m_to_mm(x):
-    return np.asarray(x, dtype=float) / MM if np.ndim(x) else float(x) / MM
-
-
 def nmm_per_deg_to_nm_per_rad(k):
     """Torsional stiffness N mm/deg -> N m/rad (30 N mm/deg = 1.7189 N m/rad)."""
     return float(k) * MM / DEG

@@ -27,7 +27,8 @@ def compare(scenario="method-comparison", methods=METHODS, *, petal: str = "A1",
     ``out/q0_by_method.png``."""
     from ..errors import InputError
     from .names import PETALS
-    from .run import resolve_scenario, run
+    from .inputs import resolve_scenario
+    from .run import run
     if petal not in PETALS:
         raise InputError(f"petal: must be one of {', '.join(PETALS)}, got {petal!r}")
     bad = [m for m in methods if m not in METHODS]

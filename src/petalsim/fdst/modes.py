@@ -17,12 +17,19 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import InputError
+from ..io.folders import prepare_output
 from ..mbs.modes import natural_modes
 from ..mbs.rotation import quaternion_from_matrix, rotation_matrix
-from .names import SUBMIRRORS
+from .animation import write_modes
+from .inputs import build_checked, resolve_scenario
+from .names import PETALS, SUBMIRRORS
+from .observer import FdstObserver, mesh_cells, submirror_meshes
 
 #: the parts a mode's kinetic energy is shared over
 PARTS = SUBMIRRORS + ("rigid",)
+
+#: what :func:`modes` writes into its output folder (``force`` replaces these, nothing else)
+MODES_OUTPUTS = ("modes.nc", "modes.vtu")
 
 #: what the modal analysis adds to results.nc (dimension ``time_modes`` instead of ``time``)
 VARIABLES = {
@@ -50,7 +57,6 @@ class ModalAnalysis:
     """Modes of an :class:`~petalsim.fdst.model.FdstModel` about given states."""
 
     def __init__(self, model, problem, observer=None):
-        from .observer import FdstObserver
         self.model, self.problem = model, problem
         # the sub-mirrors' (equivalent) ANCF coordinates: a run's own observer, or a new one
         self.obs = FdstObserver(model) if observer is None else observer
@@ -143,8 +149,6 @@ def modes(scenario, *, at_angle: float | None = None, deployed: bool = False, co
     ``modes.vtu`` (the mode shapes as point data) there."""
     import xarray as xr
 
-    from .names import PETALS
-    from .run import build_checked, prepare_output, resolve_scenario
     sc = resolve_scenario(scenario)
     if at_angle is not None and deployed:
         raise InputError("at_angle / deployed: give one of them, not both")
@@ -163,7 +167,7 @@ def modes(scenario, *, at_angle: float | None = None, deployed: bool = False, co
         opening = np.where(moving, a, 0.0)
     else:
         opening = None if deployed else np.zeros(8)
-    folder = prepare_output(out, force) if out is not None else None
+    folder = prepare_output(out, MODES_OUTPUTS, force) if out is not None else None
     st = modes_at_opening(model, opening, count)
     k = np.arange(1, len(st.frequency) + 1)
     ds = xr.Dataset(
@@ -179,8 +183,6 @@ def modes(scenario, *, at_angle: float | None = None, deployed: bool = False, co
                                 "hinges on their spring, latched hinges locked"})
     if folder is not None:
         ds.to_netcdf(folder / "modes.nc", engine="h5netcdf")
-        from ..io.vtk import write_modes
-        from .observer import mesh_cells, submirror_meshes
         quads, ids = mesh_cells(submirror_meshes(model.geometry))
         write_modes(folder / "modes.vtu", st.points, quads, ids, st.node_shapes, st.frequency)
     return ds

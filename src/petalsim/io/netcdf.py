@@ -232,7 +232,7 @@ class ResultsWriter:
     def __enter__(self):
         return self
 
-    def __exit__(self, exc_type, exc, tb):
+    def __exit__(self, exc_type, exc, _traceback):
         if exc_type is None:
             self.close("completed", "")
         elif issubclass(exc_type, KeyboardInterrupt):

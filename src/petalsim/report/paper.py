@@ -27,11 +27,10 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
-import numpy as np
 
-from .. import __version__
+from .._version import __version__
 from ..errors import InputError
-from ..fdst import estimates
+from ..io.folders import check_output_folder
 from ..fdst.methods import METHODS
 from ..fdst.presets import get_preset
 from .document import Document
@@ -74,16 +73,6 @@ def scenario_of(run: PaperRun, quick: bool):
     if quick:
         over = {**over, "mesh": QUICK["mesh"], "simulation": {"t_end": min(QUICK["t_end"], sc.simulation.t_end)}}
     return sc.updated(over)
-
-
-def _check_out(out: Path, force: bool) -> None:
-    if out.exists() and not out.is_dir():
-        raise InputError(f"--out: {out} exists and is not a directory")
-    if not out.exists() and not out.parent.is_dir():
-        raise InputError(f"--out: the parent directory of {out} does not exist")
-    if out.is_dir() and any(out.iterdir()) and not (out / "runs").is_dir() and not force:
-        raise InputError(f"--out: {out} is not empty and holds no earlier report; choose another "
-                         "folder or add --force")
 
 
 def _reusable(folder: Path, sc) -> bool:
@@ -145,7 +134,7 @@ def convergence_study(quick: bool, progress=None) -> tuple[list, float]:
     telescope's frequencies; on the quick mesh at two levels when ``quick``) and the step-size
     rows of :data:`STEP_CHECKS`; ``(rows, wall seconds)``."""
     from ..fdst.scenario import Scenario
-    from ..verify import convergence as cv
+    from ..fdst import convergence as cv
     t0 = time.perf_counter()
     base = Scenario().updated({"mesh": QUICK["mesh"]}) if quick else Scenario()
     levels = (1, 2) if quick else (1, 2, 4)
@@ -174,7 +163,7 @@ def paper(out, *, quick: bool = False, force: bool = False, progress=None) -> di
     from .figures import FIGURES
     from .statements import compare, estimates_table
     out = Path(out)
-    _check_out(out, force)
+    check_output_folder(out, force=force, field="--out", resumable="runs", hint="add --force")
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
     _say(progress, f"petalsim paper{' --quick' if quick else ''}: {len(RUNS)} runs -> {out}/")
@@ -213,7 +202,7 @@ def _fmt_s(s: float) -> str:
 
 
 def _document(quick, records, statements, est, rows, figures, wall, t_runs, t_conv) -> Document:
-    from ..verify.convergence import MESH_HEADER, STEP_HEADER, table_cells
+    from ..fdst.convergence import MESH_HEADER, STEP_HEADER, table_cells
     from .statements import HEADER
     doc = Document("petalsim: the flower-like deployable space telescope of You, Liang, Yu & Wen (2021), reproduced")
     stamp = time.strftime("%Y-%m-%d %H:%M", time.localtime())

@@ -10,8 +10,11 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import InputError
-from .metrics import DEFAULT_METRICS, METRICS, _TOP_KEYS
+from ...errors import InputError
+from ..summary import DEFAULT_METRICS, METRICS
+
+#: the keys of a sweep file
+_TOP_KEYS = ("base", "name", "description", "set", "axes", "random", "metrics", "rank")
 
 
 
@@ -66,8 +69,8 @@ def _nested(dotted: dict) -> dict:
 
 
 def _units_of():
-    from ..fdst.scenario import Scenario
-    from ..schema import schema_fields
+    from ..scenario import Scenario
+    from ...schema import schema_fields
     return {f.path: f.unit for f in schema_fields(Scenario, collapse=False)}
 
 
@@ -98,7 +101,7 @@ def _apply(base, where, dotted: dict):
 
 def _display_number(where, v, unit):
     """A number in the field's display unit ``unit``, or a string with its own unit converted to it."""
-    from .. import units
+    from ... import units
     if isinstance(v, bool) or not isinstance(v, (int, float, str)):
         raise InputError(f"{where}: expected a number or a string with a unit, got {v!r}")
     if isinstance(v, str):
@@ -151,7 +154,7 @@ def load_sweep(source, root=None) -> SweepSpec:
     """Read and validate a sweep (a TOML file, or a dict of its content; ``base`` paths are
     relative to the file, or to ``root`` / the working folder for a dict). Every point's
     scenario is built here. Raises InputError (one line naming the field) for a bad sweep."""
-    from ..fdst.run import resolve_scenario
+    from ..inputs import resolve_scenario
     if isinstance(source, dict):
         data, src, root = source, "sweep", Path(root or ".")
         text = ""
@@ -176,7 +179,7 @@ def load_sweep(source, root=None) -> SweepSpec:
     base_name = data["base"]
     if not isinstance(base_name, str):
         raise InputError(f"base: expected a preset name or a scenario file, got {base_name!r}")
-    from ..fdst.presets import PRESETS
+    from ..presets import PRESETS
     target = base_name if base_name in PRESETS else str(root / base_name)
     try:
         base = resolve_scenario(target)

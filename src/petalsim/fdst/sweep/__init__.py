@@ -60,10 +60,11 @@ settling_time              s      per petal (dimension ``petal``): the first out
                                   settled at the last output
 hinge_torque_peak          N m    peak drive torque of any hinge
 satellite_displacement_peak m     peak magnitude of the satellite body's displacement
-deploy_time                s      per petal: first time the petal is at its deployed angle
+deploy_time                s      per petal: first time a petal that moves is at its deployed
+                                  angle (definitions: :mod:`petalsim.fdst.summary`)
 ========================== ====== ========================================================
 """
-from .metrics import DEFAULT_METRICS, METRICS, compute_metrics, settling_times
+from ..summary import DEFAULT_METRICS, METRICS, compute_metrics, settling_times
 from .output import best_points, write_plots
 from .runner import run_point, sweep
 from .spec import Point, SweepSpec, load_sweep

@@ -8,8 +8,8 @@ import sys
 import time as _time
 from pathlib import Path
 
-from ..errors import InputError
-from .metrics import compute_metrics
+from ...io.folders import check_output_folder
+from ..summary import compute_metrics
 from .output import _dataset, best_points, write_plots
 from .spec import _one_line, load_sweep
 
@@ -38,9 +38,9 @@ def run_point(toml_text: str, folder: str, metrics, threads=None) -> dict:
     never raises for a failed run."""
     import warnings
 
-    from ..fdst.run import run
-    from ..fdst.scenario import Scenario
-    from ..threads import set_threads
+    from ..run import run
+    from ..scenario import Scenario
+    from ...threads import set_threads
     n = _threads_here(threads)
     if n:
         set_threads(n)
@@ -79,22 +79,11 @@ def _done(folder: Path, metrics) -> dict | None:
 
 
 # ---- the sweep -------------------------------------------------------------------------------
-def _prepare_out(out, force):
-    from ..io.folders import output_folder
-    out, exists = output_folder(out)
-    if not exists:
-        return out
-    if any(out.iterdir()) and not (out / "runs").is_dir() and not force:
-        raise InputError(f"out: {out} is not empty and holds no sweep; choose another folder or "
-                         "add force=True (--force)")
-    return out
-
-
 def _client(scheduler, workers):
     from distributed import Client, LocalCluster
     if scheduler is not None:
         return Client(scheduler), None
-    from ..threads import available_cores
+    from ...threads import available_cores
     n = workers or available_cores()
     cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
                            dashboard_address=":0", silence_logs=40)
@@ -105,9 +94,9 @@ def _thread_plan(client, threads_per_worker):
     """Threads of petalsim's kernel per worker: given, else the cores of the worker's host shared
     evenly by the workers on that host (workers x threads = cores)."""
     if threads_per_worker is not None:
-        from ..threads import _parse
+        from ...threads import _parse
         return _parse(threads_per_worker, "threads_per_worker")
-    from ..threads import available_cores
+    from ...threads import available_cores
     cores = client.run(available_cores)
     info = client.scheduler_info(n_workers=-1)["workers"] if _accepts_n_workers(client) else \
         client.scheduler_info()["workers"]
@@ -175,7 +164,7 @@ def sweep(sweep_file_or_dict, out, *, scheduler=None, workers=None, threads_per_
     ``n_skipped`` (already done), ``wall_time`` [s], ``best`` (the table of best points).
     """
     spec = load_sweep(sweep_file_or_dict)
-    out = _prepare_out(out, force)
+    out = check_output_folder(out, force=force, resumable="runs", hint="add force=True (--force)")
     t0 = _time.perf_counter()
     out.mkdir(exist_ok=True)
     (out / "runs").mkdir(exist_ok=True)

@@ -7,8 +7,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ..fdst.names import PETALS as _PETALS
-from .metrics import METRICS
+from ..names import PETALS as _PETALS
+from ..summary import METRICS
 from .spec import SweepSpec
 
 
@@ -26,7 +26,7 @@ def _dataset(spec: SweepSpec, results: dict):
     data = {}
     for m in spec.metrics:
         unit, per_petal, doc = METRICS[m]
-        arr = np.full(shape + ((8,) if per_petal else ()), np.nan)
+        arr = np.full(shape + ((len(_PETALS),) if per_petal else ()), np.nan)
         for k, p in enumerate(spec.points):
             v = results[k].get("metrics", {}).get(m)
             if v is not None:

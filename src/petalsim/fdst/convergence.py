@@ -29,9 +29,9 @@ import time
 from dataclasses import asdict, dataclass
 
 
-from ..fdst import mesh as fmesh
+from . import mesh as fmesh
 from ..laminate import Laminate
-from ..fdst.scenario import Scenario
+from .scenario import Scenario
 from ..shell_model import ShellModel
 
 LEVELS = (1, 2, 4)
@@ -91,7 +91,7 @@ def _rows(study: str, names: list[tuple[str, str]], values: list[list[float]], l
 
 
 def _laminate(sc: Scenario) -> Laminate:
-    from ..fdst.model import build_laminate
+    from .model import build_laminate
     return build_laminate(sc)
 
 
@@ -104,7 +104,7 @@ def refined_mesh_spec(sc: Scenario, level: int) -> dict:
 
 
 def _shell(sc: Scenario) -> dict:
-    from ..fdst.model import shell_options
+    from .model import shell_options
     return shell_options(sc)
 
 
@@ -153,8 +153,8 @@ def deployed_modes(sc: Scenario | None = None, levels=(1, 2), supports=("center-
     """The deployed telescope (every petal deployed, hinges locked, the stress-free mirror at rest):
     its lowest ``n_elastic`` elastic frequencies [Hz] for each support (free-floating: after the
     six rigid-body modes). Four times finer (9216 elements) takes minutes and is not the default."""
-    from ..fdst.model import build_model
-    from ..fdst.modes import modes_at_opening
+    from .model import build_model
+    from .modes import modes_at_opening
     base = sc or Scenario()
     rows = []
     for support in supports:
@@ -181,7 +181,7 @@ TELESCOPE_CASES = (("elastic-hinge", 0.15, (1, 2, 4)), ("servo", 6.0, (1, 2)))
 def telescope_peaks(sc: Scenario) -> dict:
     """Run ``sc`` (no files) and return the peak |Q0|, |JQ0| of A1 and peak surface RMS of A1
     and C [m], the run's status and its wall time [s]."""
-    from ..fdst.run import run_scenario
+    from .stream import run_scenario
     peaks = {"q0": 0.0, "jq0": 0.0, "rms_A1": 0.0, "rms_C": 0.0}
 
     def on_output(frame):
@@ -202,7 +202,7 @@ PEAKS = (("q0", "peak |Q0| deformation, A1"), ("jq0", "peak |JQ0| deformation, A
 
 
 def _scenario(name: str, t_end: float, level: int, dt_factor: float = 1.0) -> Scenario:
-    from ..fdst.presets import get_preset
+    from .presets import get_preset
     base = get_preset(name)
     return base.updated({"mesh": refined_mesh_spec(base, level),
                          "simulation": {"t_end": t_end, "dt": base.simulation.dt * dt_factor},
