@@ -120,3 +120,22 @@ def test_compiled_quadrature_positions_equal_the_rule():
     quadrature_positions_kernel(np.concatenate(qs).reshape(-1, 3), ecoef, shape, out)
     ref = np.vstack([r.positions(q) for r, q in zip(rules, qs)])
     assert np.abs(out - ref).max() < 1e-15 * np.abs(ref).max() + 1e-15
+
+
+def test_rigid_fits_recover_known_rigid_motions():
+    """The NumPy Kabsch fit that the compiled surface and co-rotation kernels are written after
+    (petalsim.mbs.rotation.rigid_fits) recovers two known rigid motions to 1e-12, weights and
+    all."""
+    from scipy.spatial.transform import Rotation
+
+    from petalsim.mbs.rotation import rigid_fits
+    rng = np.random.default_rng(7)
+    items, truth = [], []
+    for rotvec, shift in (([0.3, -0.2, 0.9], [0.1, 2.0, -3.0]), ([-1.2, 0.4, 0.1], [0.0, -0.5, 0.2])):
+        X = rng.uniform(-1.0, 1.0, (50, 3))
+        Q = Rotation.from_rotvec(rotvec).as_matrix()
+        items.append((X, X @ Q.T + shift, rng.uniform(0.5, 2.0, 50)))
+        truth.append((Q, np.array(shift)))
+    R, t = rigid_fits(items)
+    for k, (Q, shift) in enumerate(truth):
+        assert np.abs(R[k] - Q).max() < 1e-12 and np.abs(t[k] - shift).max() < 1e-12

@@ -138,7 +138,7 @@ def _arc_length_step(rt, z0, lam0, F, ds, dz_prev, dlam_prev, tol, max_iter, sca
     sign = 1.0
     if dz_prev is not None:
         sign = 1.0 if dz_prev @ a + dlam_prev * 0.0 >= 0 else -1.0
-    for attempt in range(6):
+    for _ in range(6):
         dlam = sign * ds / np.linalg.norm(a)
         Dz = dlam * a
         Dlam = dlam

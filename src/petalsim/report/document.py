@@ -84,7 +84,6 @@ class Document:
     def html(self, folder) -> str:
         folder = Path(folder)
         body = [f"<h1>{_inline(self.title)}</h1>"]
-        n_fig = 0
         for b in self.blocks:
             kind = b[0]
             if kind == "heading":
@@ -100,7 +99,6 @@ class Document:
                 trs = "".join("<tr>" + "".join(f"<td>{_inline(c)}</td>" for c in r) + "</tr>" for r in rows)
                 body.append(f"<table{attr}><thead><tr>{head}</tr></thead><tbody>{trs}</tbody></table>")
             elif kind == "figure":
-                n_fig += 1
                 data = base64.b64encode((folder / b[1]).read_bytes()).decode("ascii")
                 cap = _inline(b[2])
                 body.append(f'<figure><img class="figure" alt="{html.escape(b[2])}" '

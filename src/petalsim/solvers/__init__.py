@@ -18,14 +18,27 @@ Bottasso-scaled constraints), the modified Newton iteration with LU reuse, and s
 """
 from __future__ import annotations
 
-from .factor_check import SingularMatrixError
-from .generalized_alpha import Integrator, integrate
-from .options import NewtonOptions, StepControl, check_run_arguments
-from .problem import Problem
-from .record import IntegrationRecord, State, StepInfo
-from .scheme import GeneralizedAlpha
-from .status import Status
-from .superlu import Factorization
+import importlib
 
-__all__ = ["GeneralizedAlpha", "IntegrationRecord", "Integrator", "NewtonOptions", "Problem", "StepInfo",
-           "State", "StepControl", "integrate", "check_run_arguments", "Factorization", "SingularMatrixError", "Status"]
+#: public name -> the submodule that defines it (loaded on first use, PEP 562, so that importing
+#: one submodule, e.g. ``options`` for the linear solvers' names, does not compile the integrator)
+_PUBLIC = {
+    "Integrator": "generalized_alpha", "integrate": "generalized_alpha",
+    "NewtonOptions": "options", "StepControl": "options", "check_run_arguments": "options",
+    "GeneralizedAlpha": "scheme", "Problem": "problem",
+    "IntegrationRecord": "record", "State": "record", "StepInfo": "record",
+    "Factorization": "superlu", "SingularMatrixError": "factor_check",
+    "Status": "status",
+}
+
+__all__ = list(_PUBLIC)
+
+
+def __getattr__(name):
+    if name not in _PUBLIC:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    return getattr(importlib.import_module(f".{_PUBLIC[name]}", __name__), name)
+
+
+def __dir__():
+    return sorted(set(globals()) | set(_PUBLIC))

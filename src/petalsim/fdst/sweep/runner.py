@@ -104,7 +104,7 @@ def _thread_plan(client, threads_per_worker):
     for addr, w in info.items():
         per_host.setdefault(w.get("host"), []).append(addr)
     plan = {}
-    for host, addrs in per_host.items():
+    for addrs in per_host.values():
         for a in addrs:
             plan[a] = max(1, cores.get(a, 1) // len(addrs))
     return plan
