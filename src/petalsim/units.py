@@ -1,8 +1,11 @@
 """Unit conversions at the edges of petalsim: SI inside, degrees and millimetres outside.
 
-Every conversion between user-facing units (deg, mm, N mm/deg, ...) and SI happens here.
-Inside petalsim and in its library API every angle is in radians; degrees appear only in
-scenario files, the CLI and plots/reports, converted here.
+Inside petalsim and in its library API every quantity is SI and every angle is in radians. This
+module converts what users write: the quantities with units of scenario and sweep files
+(:func:`to_si`, :func:`from_si`, the display units of :mod:`petalsim.schema`), the CLI's options and
+the paper's stiffness and damping units. Output for people (plots, report figures, summary
+lines, the fixed reference angles of the model's geometry) scales SI values to display units
+where it prints them, with ``np.degrees`` or a factor named there.
 """
 from __future__ import annotations
 

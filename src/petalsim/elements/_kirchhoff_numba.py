@@ -48,8 +48,7 @@ def _metric_point(g, Aref, e, q, Xr):  # pragma: no cover - compiled
 @njit(cache=True, fastmath=False, nogil=True, error_model="numpy", inline="always")
 def _rows3(A, B, out):  # pragma: no cover - compiled
     """``out (m, 3) = A (m, k) B (k, 3)`` as loops (the membrane projections and the energy
-    kernel's products: at these sizes a BLAS call costs about twice the arithmetic, 0.54 against
-    0.28 us for 45 x 12 x 3)."""
+    kernel's products: at these sizes the call into BLAS costs more than the arithmetic)."""
     m, k = A.shape
     for i in range(m):
         a0 = 0.0
@@ -68,8 +67,7 @@ def _rows3(A, B, out):  # pragma: no cover - compiled
 @njit(cache=True, fastmath=False, nogil=True, error_model="numpy", inline="always")
 def _rows3_t(AT, B, out, OT):  # pragma: no cover - compiled
     """``out (m, 3) = A B`` from ``AT (k, m) = A^T`` and ``B (k, 3)``, through ``OT (3, m)``:
-    the loop over ``m`` runs along contiguous memory (vectorized: 0.18 against 0.29 us for
-    45 x 12 x 3)."""
+    the loop over ``m`` runs along contiguous memory, so that it vectorizes."""
     k, m = AT.shape
     for c in range(3):
         for i in range(m):
@@ -91,8 +89,8 @@ def _rows3_t(AT, B, out, OT):  # pragma: no cover - compiled
 @njit(cache=True, fastmath={"reassoc", "contract"}, nogil=True, error_model="numpy")
 def _dots3(AT, BT, out):  # pragma: no cover - compiled
     """``out (m, 3) = A^T B`` from ``AT (m, k)`` and ``BT (3, k) = B^T``: contiguous dot
-    products, reassociated so that they vectorize (0.15 against 0.37 us for 45 x 12 x 3; the
-    sums differ from the sequential ones by round-off only)."""
+    products, reassociated so that they vectorize (the sums differ from the sequential ones by
+    round-off only)."""
     m, k = AT.shape
     for i in range(m):
         for c in range(3):

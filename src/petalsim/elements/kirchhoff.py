@@ -39,14 +39,15 @@ adds the tangent straight into the CSR data) and ``"reference"`` (the vectorized
 formulation in this module, the specification; tested to agree to round-off).
 ``PETALSIM_KERNEL`` selects one.
 
-Length: one element class (about 580 lines). Its NumPy path (:meth:`KirchhoffShell._element_reference`)
-is the specification the compiled kernel is tested against and reads the same per-element data,
-so the two stay in one place; loads and mass are a few short methods of the same data.
+This module holds the element class and the dispatch between the two kernels, with the NumPy
+path (:meth:`KirchhoffShell._element_reference`, the specification the compiled kernel is tested
+against). The reference kinematics are :mod:`petalsim.elements.shell_reference`, the tangent's
+sparsity :mod:`petalsim.elements.shell_sparsity`, mass and loads
+:mod:`petalsim.elements.shell_loads`, strain recovery :mod:`petalsim.elements.shell_recovery`.
 """
 from __future__ import annotations
 
 import os
-from dataclasses import dataclass
 from functools import cached_property, lru_cache
 
 import numpy as np
@@ -55,14 +56,17 @@ import scipy.sparse as sp
 from ..errors import InputError
 from ..mesh import ShellMesh
 from ..threads import map_chunks, run_balanced
-from . import acm
+from . import acm, shell_loads, shell_recovery
 from .membrane import DEFAULT_STABILIZATION, assumed_strain_operator
-from .quadrature import gauss_1d, square_rule
+from .quadrature import square_rule
+from .shell_loads import SurfaceRule
+from .shell_reference import dot as _dot, metric, reference_geometry
+from .shell_sparsity import CsrPattern, csr_pattern, tangent_parts
+
+__all__ = ["KirchhoffShell", "SurfaceRule", "default_backend", "tangent_parts"]
 
 _BACKENDS = ("numba", "reference")
 _EYE3 = np.eye(3)
-# parent edges of the quad: (local node a, local node b, fixed parent coordinate index, value)
-_EDGES = ((0, 1, 1, -1.0), (1, 2, 0, 1.0), (2, 3, 1, 1.0), (3, 0, 0, -1.0))
 #: largest condition number of an element's nodal functionals (a distortion check)
 _MAX_CONDITIONING = 1e10
 
@@ -75,39 +79,16 @@ def _skew(v: np.ndarray) -> np.ndarray:
                      np.stack([-v[..., 1], v[..., 0], z], -1)], -2)
 
 
-def _tensor_to_voigt(c: np.ndarray) -> np.ndarray:
-    """``Tm (..., 3, 3)``: chart tensor ``[X11, X22, X12]`` -> local Voigt ``[Y11, Y22, 2 Y12]``
-    of ``Y = c^T X c``."""
-    c11, c12, c21, c22 = c[..., 0, 0], c[..., 0, 1], c[..., 1, 0], c[..., 1, 1]
-    return np.stack([
-        np.stack([c11 * c11, c21 * c21, 2 * c11 * c21], -1),
-        np.stack([c12 * c12, c22 * c22, 2 * c12 * c22], -1),
-        np.stack([2 * c11 * c12, 2 * c21 * c22, 2 * (c11 * c22 + c21 * c12)], -1)], -2)
-
-
-def _dot(a, b):
-    return np.sum(a * b, axis=-1)
-
-
-#: smallest chunk of elements per thread for the forces: a chunk costs ~4 us per element, and
-#: handing it to a sleeping thread 0.1-0.4 ms on a virtual machine (measured on the 2-core CI VM)
+#: smallest chunk of elements per thread for the forces: handing a chunk to a sleeping thread
+#: costs about as much as a chunk of this many elements (benchmarks/README.md)
 FORCE_CHUNK = 128
-#: elements per part of a tangent (each part adds into its own copy of the matrix entries), at most
-#: TANGENT_MAX_PARTS parts
-TANGENT_PART = 128
-TANGENT_MAX_PARTS = 4
 _NO_DATA = np.zeros(0)
-
-
-def tangent_parts(n_el: int) -> np.ndarray:
-    """Element bounds of the parts of a tangent evaluation: a function of the element count only."""
-    k = max(1, min(TANGENT_MAX_PARTS, n_el // TANGENT_PART))
-    return np.array([round(i * n_el / k) for i in range(k + 1)], dtype=np.int64)
 
 
 @lru_cache(maxsize=1)
 def _numba_kernel():
-    """The compiled kernel, imported on first use (importing Numba costs ~0.3 s)."""
+    """The compiled kernel, imported on first use (so that building a model without forces does
+    not import Numba)."""
     from ._kirchhoff_numba import shell_kernel
     return shell_kernel
 
@@ -119,36 +100,6 @@ def default_backend() -> str:
     if env and env not in _BACKENDS:
         raise InputError(f"PETALSIM_KERNEL: must be one of {_BACKENDS}, got {env!r}")
     return env or "numba"
-
-
-@dataclass(frozen=True)
-class _CsrPattern:
-    """Sparsity pattern of the tangent and the maps from element entries into its data."""
-
-    indices: np.ndarray  # (nnz,) CSR column indices (sorted within rows)
-    indptr: np.ndarray   # (n_dof + 1,)
-    nnz: int
-    scatter: np.ndarray  # (n_el, 1296) data position of element entry (i, j), edofs order
-
-
-@dataclass(frozen=True)
-class SurfaceRule:
-    """Quadrature points of the reference surface, for area integrals over the shell.
-
-    ``shape (n_el, n_qp, 12)`` value rows, ``weights (n_el, n_qp)`` [m^2] (weight times
-    reference area element), ``points``/``normals (n_el, n_qp, 3)`` of the reference [m], and
-    ``chart (n_el, n_qp, 2)``. ``positions(q)`` gives the current points ``(n_el * n_qp, 3)``."""
-
-    shape: np.ndarray
-    weights: np.ndarray
-    points: np.ndarray
-    normals: np.ndarray
-    chart: np.ndarray
-    ecoef: np.ndarray
-
-    def positions(self, q: np.ndarray) -> np.ndarray:
-        c = np.asarray(q, dtype=float).reshape(-1, 3)[self.ecoef]
-        return np.matmul(self.shape, c).reshape(-1, 3)
 
 
 class KirchhoffShell:
@@ -228,35 +179,19 @@ class KirchhoffShell:
         self.S = np.ascontiguousarray(S)
         # each element's rows transposed, (n_el, 12, 5 n_qp): the compiled force path's layout
         self.ST = np.ascontiguousarray(self.S.reshape(S.shape[0], -1, S.shape[-1]).transpose(0, 2, 1))
-        g = np.einsum("eqdk,ekc->eqdc", S, self.q_ref.reshape(-1, 3)[self.ecoef])
-        R1, R2 = g[..., 0, :], g[..., 1, :]
-        a = np.cross(R1, R2)
-        L = np.linalg.norm(a, axis=-1)
-        N = a / L[..., None]
-        d = self._reference_direction(x, R1)
-        e1 = d - _dot(d, N)[..., None] * N
-        nrm = np.linalg.norm(e1, axis=-1)
-        if np.any(nrm < 1e-8):
-            raise InputError("mesh.directions: the laminate reference direction is normal to the shell")
-        e1 /= nrm[..., None]
-        e2 = np.cross(N, e1)
-        G = np.stack([R1, R2], axis=-1)                                        # (..., 3, 2)
-        E = np.stack([e1, e2], axis=-1)
-        c = np.linalg.solve(G.swapaxes(-1, -2) @ G, G.swapaxes(-1, -2) @ E)   # (..., 2, 2)
-        self.wdA = np.ascontiguousarray(w[None, :] * detJ * L)                 # [m^2]
-        self.Tm = np.ascontiguousarray(_tensor_to_voigt(c))
-        self.A = np.ascontiguousarray(np.stack([_dot(R1, R1), _dot(R2, R2), _dot(R1, R2)], -1))
-        if self.curvature == "exact":
-            self.B = np.ascontiguousarray(np.stack([_dot(g[..., k, :], N) for k in (2, 3, 4)], -1))
-        else:
-            self.B = np.zeros_like(self.A)
-        self.frames = np.stack([e1, e2, N], axis=-1)                          # (n_el, nq, 3, 3)
+        ref = reference_geometry(S, self.q_ref.reshape(-1, 3)[self.ecoef],
+                                 lambda R1: self.reference_direction(x, R1), self.curvature)
+        self.wdA = np.ascontiguousarray(w[None, :] * detJ * ref.L)             # [m^2]
+        self.Tm = np.ascontiguousarray(ref.Tm)
+        self.A = np.ascontiguousarray(ref.A)
+        self.B = np.ascontiguousarray(ref.B)
+        self.frames = ref.frames                                               # (n_el, nq, 3, 3)
         if self.membrane == "assumed":
             self.P = assumed_strain_operator(self.basis.local(x), self.wdA, self.stabilization)
         else:
             self.P = np.ascontiguousarray(np.broadcast_to(np.eye(xi.shape[0]), (x.shape[0],) + (xi.shape[0],) * 2))
 
-    def _reference_direction(self, x: np.ndarray, R1: np.ndarray) -> np.ndarray:
+    def reference_direction(self, x: np.ndarray, R1: np.ndarray) -> np.ndarray:
         """0-degree direction at the points ``x (n_el, nq, 2)``: the mesh's direction field,
         its per-element directions, or the chart's u direction ``R_u``."""
         mesh = self.mesh
@@ -270,7 +205,7 @@ class KirchhoffShell:
         return R1.copy()
 
     # ------------------------------------------------------------------ energy, forces, tangent
-    def _kinematics(self, q: np.ndarray) -> np.ndarray:
+    def kinematics(self, q: np.ndarray) -> np.ndarray:
         """``g (n_el, n_qp, 5, 3)``: r_u, r_v, r_uu, r_vv, r_uv at the points."""
         c = np.asarray(q, dtype=float).reshape(-1, 3)[self.ecoef]
         return np.einsum("eqdk,ekc->eqdc", self.S, c)
@@ -281,7 +216,7 @@ class KirchhoffShell:
         a = np.cross(r1, r2)
         L = np.linalg.norm(a, axis=-1)
         n = a / L[..., None]
-        X = np.stack([_dot(r1, r1), _dot(r2, r2), _dot(r1, r2)], -1) - self.A
+        X = metric(r1, r2) - self.A
         X = np.einsum("eqr,erc->eqc", self.P, X)
         b = np.einsum("...kc,...c->...k", g[..., 2:, :], n) - self.B
         eps = 0.5 * np.einsum("...ij,...j->...i", self.Tm, X)
@@ -308,7 +243,7 @@ class KirchhoffShell:
             qc = np.ascontiguousarray(np.asarray(q, dtype=float).reshape(-1, 3))
             return float(strain_energy_kernel(qc, self.ecoef, self.S, self.wdA, self.Tm, self.A,
                                               self.B, self.P, self._abd))
-        eps, kap, _, _ = self._strains(self._kinematics(q))
+        eps, kap, _, _ = self._strains(self.kinematics(q))
         e = np.concatenate([eps, kap], -1)
         s = np.einsum("eij,eqj->eqi", self._abd, e)
         return float(0.5 * np.sum(self.wdA * np.sum(e * s, -1)))
@@ -344,7 +279,7 @@ class KirchhoffShell:
         if backend == "reference":
             fe, Ke = self._element_reference(q, tangent, v if damped else None, beta, elastic)
             f = np.bincount(self.edofs.ravel(), weights=fe.ravel(), minlength=self.n_dof)
-            return f, (self._assemble(Ke.reshape(len(Ke), -1)) if tangent else None)
+            return f, (self._pattern.assemble(Ke.reshape(len(Ke), -1)) if tangent else None)
         n_el = self.mesh.n_elements
         fe = np.zeros((n_el, 36))
         qc = np.ascontiguousarray(q.reshape(-1, 3))
@@ -372,18 +307,18 @@ class KirchhoffShell:
         data = datas[0]
         for extra in datas[1:]:
             data += extra
-        return np.bincount(self.edofs.ravel(), weights=fe.ravel(), minlength=self.n_dof), self._csr(data)
+        return np.bincount(self.edofs.ravel(), weights=fe.ravel(), minlength=self.n_dof), self._pattern.matrix(data)
 
     def _element_reference(self, q, tangent, v, beta, elastic):
         """Element forces ``(n_el, 36)`` (edofs order) and tangents ``(n_el, 36, 36)`` (NumPy)."""
         S, w, Tm, P = self.S, self.wdA, self.Tm, self.P
-        g = self._kinematics(q)
+        g = self.kinematics(q)
         eps, kap, n, L = self._strains(g)
         sig = np.einsum("eij,eqj->eqi", self._abd, np.concatenate([eps, kap], -1))
         if not elastic:
             sig = np.zeros_like(sig)
         if v is not None:
-            epsd, kapd = self._strain_rates(g, self._kinematics(v), n, L)
+            epsd, kapd = self._strain_rates(g, self.kinematics(v), n, L)
             sig = sig + beta * np.einsum("eij,eqj->eqi", self._abd, np.concatenate([epsd, kapd], -1))
         # force weights: of X (membrane, mapped back through the assumed-strain operator) and of b
         n_p = np.einsum("eqr,erc->eqc", P, 0.5 * np.einsum("...ji,...j->...i", Tm, sig[..., :3]))
@@ -447,72 +382,20 @@ class KirchhoffShell:
         K = Ke + Kgeo
         return fe, 0.5 * (K + K.swapaxes(-1, -2))
 
-    # ------------------------------------------------------------------ assembly
+    # ------------------------------------------------------------------ sparsity, mass, loads, recovery
     @cached_property
-    def _pattern(self) -> _CsrPattern:
-        """CSR pattern of the tangent and the element scatter map, built once on the node graph
-        (4 x 4 node pairs per element, each a dense 9 x 9 dof block): the sort is over 16, not
-        1296, entries per element. Same pattern (sorted, no duplicates) as the COO -> CSR of the
-        element matrices."""
-        quads = self.mesh.quads
-        nn = self.n_nodes
-        keys = (quads[:, :, None].astype(np.int64) * nn + quads[:, None, :]).ravel()
-        uniq, ninv = np.unique(keys, return_inverse=True)
-        I, J = uniq // nn, uniq % nn
-        deg = np.bincount(I, minlength=nn)
-        nptr = np.concatenate([[0], np.cumsum(deg)])
-        nnz = 81 * uniq.size
-        itype = np.int32 if nnz < 2**31 - 1 else np.int64
-        s9 = np.arange(9)
-        # dof row 9 I + s starts at 81 nptr[I] + 9 deg[I] s; node pair (I, J), J the p-th neighbour
-        # of I, occupies columns 9 p .. 9 p + 8 of each of those rows
-        base = (81 * nptr[I] + 9 * (np.arange(uniq.size) - nptr[I])).astype(itype)
-        stride = (9 * deg).astype(itype)
-        indptr = np.empty(self.n_dof + 1, dtype=itype)
-        indptr[:-1] = (81 * nptr[:-1, None] + stride[:, None] * s9).ravel()
-        indptr[-1] = nnz
-        pos = base[:, None, None] + stride[I][:, None, None] * s9[:, None] + s9
-        indices = np.empty(nnz, dtype=itype)
-        indices[pos.ravel()] = np.broadcast_to((9 * J).astype(itype)[:, None, None] + s9, pos.shape).ravel()
-        # element entry (9 a + s, 9 b + t) in edofs order (edofs = 9 node + 3 kind + component)
-        n_el = quads.shape[0]
-        scatter = (base[ninv.reshape(n_el, 4, 4)][:, :, None, :, None]
-                   + (stride[quads][:, :, None] * s9.astype(itype))[:, :, :, None, None]
-                   + s9.astype(itype))
-        return _CsrPattern(indices, indptr, nnz, np.ascontiguousarray(scatter.reshape(n_el, 1296)))
+    def _pattern(self) -> CsrPattern:
+        """CSR pattern of the tangent and the element scatter map (:mod:`.shell_sparsity`)."""
+        return csr_pattern(self.mesh.quads, self.n_nodes)
 
-    def _assemble(self, Ke_flat: np.ndarray) -> sp.csr_matrix:
-        """CSR matrix from element matrices ``Ke_flat (n_el, 1296)`` in edofs order."""
-        data = np.bincount(self._pattern.scatter.ravel(), weights=Ke_flat.ravel(), minlength=self._pattern.nnz)
-        return self._csr(data)
-
-    def _csr(self, data: np.ndarray) -> sp.csr_matrix:
-        pat = self._pattern
-        return sp.csr_matrix((data, pat.indices, pat.indptr), shape=(self.n_dof, self.n_dof))
-
-    # ------------------------------------------------------------------ surface rules, mass, loads
     def surface_rule(self, n: int = 4) -> SurfaceRule:
         """n x n Gauss points of every element on the reference surface (see :class:`SurfaceRule`)."""
-        xi, w = square_rule(int(n))
-        x, detJ = self.basis.chart_points(xi)
-        rows = self.basis.rows_at(self.basis.local(x), acm.ROWS[:3])        # value, d/du, d/dv
-        c = self.q_ref.reshape(-1, 3)[self.ecoef]
-        X, R1, R2 = (np.einsum("eqk,ekc->eqc", rows[:, :, i], c) for i in range(3))
-        a = np.cross(R1, R2)
-        L = np.linalg.norm(a, axis=-1)
-        return SurfaceRule(np.ascontiguousarray(rows[:, :, 0]), w[None, :] * detJ * L, X,
-                           a / L[..., None], x, self.ecoef)
+        return shell_loads.surface_rule(self, n)
 
     @cached_property
     def scalar_mass_matrix(self) -> sp.csr_matrix:
         """Mass matrix on the coefficient vectors, ``(3 n_nodes, 3 n_nodes)`` [kg, kg m, kg m^2]."""
-        rule = self.surface_rule(6)
-        S = rule.shape
-        Me = np.einsum("e,eq,eqk,eql->ekl", self._rho_h, rule.weights, S, S)
-        rows = np.repeat(self.ecoef, 12, axis=1).ravel()
-        cols = np.tile(self.ecoef, (1, 12)).ravel()
-        n = 3 * self.n_nodes
-        return sp.coo_matrix((Me.ravel(), (rows, cols)), shape=(n, n)).tocsr()
+        return shell_loads.scalar_mass_matrix(self, self._rho_h)
 
     @cached_property
     def mass_matrix(self) -> sp.csr_matrix:
@@ -538,93 +421,14 @@ class KirchhoffShell:
     def edge_load(self, nodes, line_force) -> np.ndarray:
         """Consistent generalized force of a dead line load ``line_force (3,)`` [N/m] on the element
         edges whose two end nodes are both in ``nodes`` (reference arc length)."""
-        on = np.zeros(self.n_nodes, dtype=bool)
-        on[np.asarray(nodes, dtype=np.int64)] = True
-        t = np.asarray(line_force, dtype=float)
-        f = np.zeros((3 * self.n_nodes, 3))
-        x1, w1 = gauss_1d(6)
-        quads = self.mesh.quads
-        c = self.q_ref.reshape(-1, 3)[self.ecoef]
-        found = False
-        for a, b, fixed, val in _EDGES:
-            sel = np.flatnonzero(on[quads[:, a]] & on[quads[:, b]])
-            if sel.size == 0:
-                continue
-            found = True
-            xi = np.empty((x1.size, 2))
-            xi[:, fixed] = val
-            xi[:, 1 - fixed] = x1
-            rows = self.basis.rows(xi, acm.ROWS[:3])[sel]                     # (n_sel, nq, 3, 12)
-            x, _ = self.basis.chart_points(xi)
-            N, dN = acm.bilinear(xi)
-            # d(chart)/d(edge parameter) along the edge, then dR/ds = R_u u' + R_v v'
-            dx = np.einsum("qn,ena->eqa", dN[:, :, 1 - fixed], self.mesh.chart[quads[sel]])
-            Ru = np.einsum("eqk,ekc->eqc", rows[:, :, 1], c[sel])
-            Rv = np.einsum("eqk,ekc->eqc", rows[:, :, 2], c[sel])
-            ds = np.linalg.norm(Ru * dx[..., 0:1] + Rv * dx[..., 1:2], axis=-1) * w1
-            fe = np.einsum("eq,eqk->ek", ds, rows[:, :, 0])
-            np.add.at(f, self.ecoef[sel], fe[..., None] * t)
-        if not found:
-            raise InputError("edge_load: no element edge has both end nodes in the given node set")
-        return f.ravel()
+        return shell_loads.edge_load(self, nodes, line_force)
 
     def surface_load(self, traction) -> np.ndarray:
         """Consistent generalized force of a dead load ``traction (3,)`` [N/m^2] per reference area."""
-        rule = self.surface_rule(6)
-        fe = np.einsum("eq,eqk->ek", rule.weights, rule.shape)
-        f = np.zeros((3 * self.n_nodes, 3))
-        np.add.at(f, self.ecoef, fe[..., None] * np.asarray(traction, dtype=float))
-        return f.ravel()
+        return shell_loads.surface_load(self, traction)
 
-    # ------------------------------------------------------------------ recovery
     def strains_at(self, q: np.ndarray, xi=(0.0, 0.0)):
         """Membrane strains ``eps (n_el, 3)`` and curvatures ``kappa (n_el, 3)`` (local Voigt,
-        laminate frame) of every element at the parent point ``xi``.
-
-        The assumed membrane strain is a field over the element: its linear part is evaluated at
-        ``xi`` from the fit at the quadrature points, plus ``gamma`` times the compatible strain
-        there."""
-        xi = np.atleast_2d(np.asarray(xi, dtype=float))[:1]
-        x, _ = self.basis.chart_points(xi)
-        sx = self.basis.local(x)                                            # (n_el, 1, 2)
-        rows = self.basis.rows_at(sx, acm.ROWS[1:])
-        c = np.asarray(q, dtype=float).reshape(-1, 3)[self.ecoef]
-        g = np.einsum("eqdk,ekc->eqdc", rows, c)
-        r1, r2 = g[..., 0, :], g[..., 1, :]
-        a = np.cross(r1, r2)
-        n = a / np.linalg.norm(a, axis=-1, keepdims=True)
-        ref = self._reference_at(sx, rows)
-        X = np.stack([_dot(r1, r1), _dot(r2, r2), _dot(r1, r2)], -1) - ref["A"]
-        if self.membrane == "assumed":
-            gq = self._kinematics(q)
-            Xq = np.stack([_dot(gq[..., 0, :], gq[..., 0, :]), _dot(gq[..., 1, :], gq[..., 1, :]),
-                           _dot(gq[..., 0, :], gq[..., 1, :])], -1) - self.A
-            xq, _ = self.basis.chart_points(square_rule(self.quadrature)[0])
-            phi = np.concatenate([np.ones(xq.shape[:-1] + (1,)), self.basis.local(xq)], -1)
-            Gm = np.einsum("eq,eqa,eqb->eab", self.wdA, phi, phi)
-            coef = np.linalg.solve(Gm, np.einsum("eq,eqa,eqc->eac", self.wdA, phi, Xq))
-            phi_x = np.concatenate([np.ones(sx.shape[:-1] + (1,)), sx], -1)
-            lin = np.einsum("eqa,eac->eqc", phi_x, coef)
-            X = (1 - self.stabilization) * lin + self.stabilization * X
-        b = np.einsum("...kc,...c->...k", g[..., 2:, :], n) - ref["B"]
-        eps = 0.5 * np.einsum("...ij,...j->...i", ref["Tm"], X)
-        kap = -np.einsum("...ij,...j->...i", ref["Tm"], b)
-        return eps[:, 0], kap[:, 0]
-
-    def _reference_at(self, sx: np.ndarray, rows: np.ndarray) -> dict:
-        """Reference metric, curvature and ``Tm`` at affine points ``sx (n_el, n, 2)``."""
-        g = np.einsum("eqdk,ekc->eqdc", rows, self.q_ref.reshape(-1, 3)[self.ecoef])
-        R1, R2 = g[..., 0, :], g[..., 1, :]
-        a = np.cross(R1, R2)
-        N = a / np.linalg.norm(a, axis=-1, keepdims=True)
-        x = np.einsum("eab,enb->ena", self.basis.J0, sx) + self.basis.center[:, None, :]
-        d = self._reference_direction(x, R1)
-        e1 = d - _dot(d, N)[..., None] * N
-        e1 /= np.linalg.norm(e1, axis=-1, keepdims=True)
-        E = np.stack([e1, np.cross(N, e1)], axis=-1)
-        G = np.stack([R1, R2], axis=-1)
-        c = np.linalg.solve(G.swapaxes(-1, -2) @ G, G.swapaxes(-1, -2) @ E)
-        B = (np.stack([_dot(g[..., k, :], N) for k in (2, 3, 4)], -1) if self.curvature == "exact"
-             else np.zeros(R1.shape[:-1] + (3,)))
-        return {"A": np.stack([_dot(R1, R1), _dot(R2, R2), _dot(R1, R2)], -1), "B": B,
-                "Tm": _tensor_to_voigt(c)}
+        laminate frame) of every element at the parent point ``xi``
+        (:func:`petalsim.elements.shell_recovery.strains_at`)."""
+        return shell_recovery.strains_at(self, q, xi)

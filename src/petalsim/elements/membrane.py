@@ -39,6 +39,16 @@ import numpy as np
 DEFAULT_STABILIZATION = 0.1
 
 
+def _linear_rows(s: np.ndarray) -> np.ndarray:
+    """The linear fields ``1, s, t`` at affine points ``s (n_el, n, 2)``: ``(n_el, n, 3)``."""
+    return np.concatenate([np.ones(s.shape[:-1] + (1,)), s], axis=-1)
+
+
+def _gram(phi: np.ndarray, weights: np.ndarray) -> np.ndarray:
+    """Gram matrices ``(n_el, 3, 3)`` of the linear fields ``phi`` in the weighted inner product."""
+    return np.einsum("eq,eqa,eqb->eab", weights, phi, phi)
+
+
 def linear_projection(s: np.ndarray, weights: np.ndarray) -> np.ndarray:
     """Element-wise L2 projection onto ``span{1, s, t}`` at the quadrature points.
 
@@ -54,9 +64,16 @@ def linear_projection(s: np.ndarray, weights: np.ndarray) -> np.ndarray:
     ``Pi (n_el, n_qp, n_qp)`` with ``(Pi f)_q = sum_r Pi[q, r] f_r`` the projection of the point
     values ``f``; idempotent and self-adjoint in the weighted inner product.
     """
-    phi = np.concatenate([np.ones(s.shape[:-1] + (1,)), s], axis=-1)          # (n_el, nq, 3)
-    G = np.einsum("eq,eqa,eqb->eab", weights, phi, phi)
-    return np.einsum("eqa,eab,erb,er->eqr", phi, np.linalg.inv(G), phi, weights)
+    phi = _linear_rows(s)                                                     # (n_el, nq, 3)
+    return np.einsum("eqa,eab,erb,er->eqr", phi, np.linalg.inv(_gram(phi, weights)), phi, weights)
+
+
+def linear_fit(s: np.ndarray, weights: np.ndarray, values: np.ndarray, at: np.ndarray) -> np.ndarray:
+    """The same L2 projection of point ``values (n_el, n_qp, m)`` at the points ``s``, evaluated
+    at other affine points ``at (n_el, n, 2)``: ``(n_el, n, m)``."""
+    phi = _linear_rows(s)
+    coef = np.linalg.solve(_gram(phi, weights), np.einsum("eq,eqa,eqc->eac", weights, phi, values))
+    return np.einsum("eqa,eac->eqc", _linear_rows(at), coef)
 
 
 def assumed_strain_operator(s: np.ndarray, weights: np.ndarray, gamma: float) -> np.ndarray:

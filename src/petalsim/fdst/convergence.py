@@ -173,8 +173,8 @@ def deployed_modes(sc: Scenario | None = None, levels=(1, 2), supports=("center-
 #: telescope cases: (preset, simulated window [s], refinement levels). The elastic hinge's peaks
 #: fall at 0.05-0.07 s (after its release), identical over its first second; the servo's at
 #: 4.3 s (the deceleration of the cycloidal law), and after 6 s everything stays below 3% of
-#: them (measured on the default mesh over the preset's 10 s). Four times finer is 16 times the
-#: elements: the servo's 6 s at that level would take a day on 2 cores and is not run.
+#: them (on the default mesh over the preset's 10 s). Four times finer is 16 times the elements
+#: and the servo's 6 s at that level is not run: its cost grows beyond a CI run.
 TELESCOPE_CASES = (("elastic-hinge", 0.15, (1, 2, 4)), ("servo", 6.0, (1, 2)))
 
 

@@ -87,7 +87,7 @@ def surface_rms_stacked(X, N, x, w, start) -> np.ndarray:
     """:func:`surface_rms` of the surfaces stacked in ``X, N, x (n, 3)``, ``w (n,)``, surface
     ``k`` the rows ``start[k]:start[k + 1]``: one compiled pass per surface (weighted centroids,
     the Kabsch cross-covariance, its 3 x 3 SVD, the deviations), as the output path evaluates the
-    nine sub-mirrors at every frame (0.55 ms in NumPy for the telescope's 9216 points)."""
+    nine sub-mirrors at every frame."""
     from ._metrics_numba import surface_rms_kernel
     return surface_rms_kernel(np.ascontiguousarray(X, dtype=float), np.ascontiguousarray(N, dtype=float),
                               np.ascontiguousarray(x, dtype=float), np.ascontiguousarray(w, dtype=float),

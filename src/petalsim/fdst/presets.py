@@ -91,8 +91,9 @@ def get_preset(name: str) -> Scenario:
 
 
 #: the local error tolerance of :func:`fast` (relative, per step): on the all-petals and
-#: elastic-hinge presets the peak Q0 stays within 0.8% of the fixed 1 ms ANCF run (1e-5 gave
-#: 1.03% on all-petals once steps could outgrow the output interval: ~120 ms, 86 steps in 10 s)
+#: elastic-hinge presets the peak Q0 stays within 0.8% of the fixed 1 ms ANCF run; a looser
+#: tolerance lets the steps outgrow the output interval and the peak Q0 leave the 1% band
+#: (benchmarks/README.md)
 FAST_TOLERANCE = 2e-6
 
 

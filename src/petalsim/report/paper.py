@@ -33,6 +33,7 @@ from ..errors import InputError
 from ..io.folders import check_output_folder
 from ..fdst.methods import METHODS
 from ..fdst.presets import get_preset
+from ..fdst.summary import format_summary
 from .document import Document
 
 __all__ = ["paper", "RUNS", "QUICK"]
@@ -121,7 +122,8 @@ def run_all(out: Path, quick: bool, force: bool, progress=None) -> tuple[dict, l
         rec = dict(key=r.key, preset=r.preset, figures=r.figures, name=sc.name, status=str(a.get("status")),
                    stop_reason=str(a.get("stop_reason", "")), steps=int(a.get("n_steps", 0)),
                    newton=int(a.get("n_newton", 0)), wall_s=float(a.get("wall_time", math.nan)),
-                   reused=reused, t_end=sc.simulation.t_end, dt=sc.simulation.dt, scenario=sc.to_toml())
+                   reused=reused, t_end=sc.simulation.t_end, dt=sc.simulation.dt, scenario=sc.to_toml(),
+                   summary=format_summary(ds)[1:])
         records.append(rec)
         _say(progress, f"  {r.key}: {rec['status']}, {rec['steps']} steps, {rec['wall_s']:.0f} s wall"
              + (" (earlier)" if reused else f" ({time.perf_counter() - t0:.0f} s now)"))
@@ -247,5 +249,6 @@ def _document(quick, records, statements, est, rows, figures, wall, t_runs, t_co
                 _fmt_s(r["wall_s"]) + (" (earlier run, reused)" if r["reused"] else "")] for r in records],
               id="runs")
     for r in records:
+        doc.code("\n".join(r["summary"]), f"summary of {r['key']} (as petalsim run prints it)")
         doc.code(r["scenario"], f"scenario of {r['key']}")
     return doc

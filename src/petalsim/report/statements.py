@@ -13,6 +13,7 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from ..fdst import estimates as E
+from ..fdst.summary import peak_time
 
 __all__ = ["STATEMENTS", "HEADER", "Statement", "compare", "estimates_table"]
 
@@ -51,18 +52,6 @@ class Statement:
 DEG, MM, UM = math.degrees(1.0), 1e3, 1e6
 
 
-def _peak(ds, name, **sel) -> tuple[float, float]:
-    """Largest |value| of ``name`` (selected) and its time."""
-    da = ds[name].sel(**sel) if sel else ds[name]
-    v = np.abs(np.asarray(da.values, float))
-    if v.ndim > 1:
-        v = v.max(axis=tuple(range(1, v.ndim)))
-    if not np.any(np.isfinite(v)):
-        return math.nan, math.nan
-    i = int(np.nanargmax(v))
-    return float(v[i]), float(ds["time"].values[i])
-
-
 def _settle_time(ds, petal="A1", tol=math.radians(1.0)) -> float:
     """First time after which |opening rate| stays below ``tol`` (NaN: not by the end)."""
     w = np.abs(np.asarray(ds["opening_rate"].sel(petal=petal).values, float))
@@ -89,8 +78,8 @@ def estimates_table(sc, runs) -> dict:
     qs_elastic = p.q0_per_alpha * rigid.peak_accel
     a_servo = E.servo_peak_accel(sc)
     qs_servo = p.q0_per_alpha * a_servo
-    q0_el, t_el = _peak(runs["elastic-hinge"], "q0_deformation", petal="A1")
-    q0_sv, t_sv = _peak(runs["servo"], "q0_deformation", petal="A1")
+    q0_el, t_el = peak_time(runs["elastic-hinge"], "q0_deformation", petal="A1")
+    q0_sv, t_sv = peak_time(runs["servo"], "q0_deformation", petal="A1")
     target_q0 = 0.05e-3
     alpha_paper = target_q0 / abs(p.q0_per_alpha)
     f_paper = E.frequency_for_peak_q0(sc, p, target_q0)
@@ -151,7 +140,7 @@ def compare(runs, est) -> list[Statement]:
     v = est["values"]
     el, sv = runs["elastic-hinge"], runs["servo"]
     out = {}
-    rate, t_rate = _peak(el, "opening_rate", petal="A1")
+    rate, t_rate = peak_time(el, "opening_rate", petal="A1")
     pre, c180 = v["preload_for_180"], v["damping_for_180"]
     out["elastic-rate-peak"] = (
         f"{rate * DEG:.1f} deg/s at {t_rate:.3f} s",
@@ -165,28 +154,28 @@ def compare(runs, est) -> list[Statement]:
         f"below 1 deg/s from {ts:.2f} s" if math.isfinite(ts) else f"still above 1 deg/s at {t_end:g} s",
         (f"{ts - 4.0:+.2f} s from the paper's 4 s." if math.isfinite(ts) else
          f"the run ends at {t_end:g} s, before the rate settles."))
-    srate, t_srate = _peak(sv, "opening_rate", petal="A1")
+    srate, t_srate = peak_time(sv, "opening_rate", petal="A1")
     sc_T = float(sv["time"].values[-1])
     out["servo-law"] = (
         f"peak {srate * DEG:.1f} deg/s at {t_srate:.2f} s (cycloidal law, 85 deg in 85/15 = 5.67 s)",
         f"the paper's 15 deg/s is read as the mean rate (85 deg over 5.67 s); a cycloidal law's peak is "
         f"twice its mean ({srate * DEG / 15.0:.2f} x 15 deg/s); the run is {sc_T:g} s long.")
-    q0, _ = _peak(el, "q0_deformation", petal="A1")
+    q0, _ = peak_time(el, "q0_deformation", petal="A1")
     out["q0-elastic"] = (
         f"{q0 * MM:.3f} mm", f"{q0 / 0.05e-3:.0f} times the paper's; the one-mode estimate of the hinge's "
         f"start gives {v['one_mode_q0_elastic'] * MM:.1f} mm (see the estimates below for what the paper's value implies).")
-    j, _ = _peak(el, "jq0_deformation", petal="A1")
+    j, _ = peak_time(el, "jq0_deformation", petal="A1")
     out["jq0-elastic"] = (f"{j * MM:.3f} mm", f"{j / 0.4e-3:.1f} times the paper's.")
-    js, _ = _peak(sv, "jq0_deformation", petal="A1")
+    js, _ = peak_time(sv, "jq0_deformation", petal="A1")
     out["jq0-servo"] = (
         f"{js * MM:.4f} mm", f"{js / 1e-6:.1f} times the paper's; the servo's loads are those of its law on "
         f"this petal (the petal's Q0: {v['simulated_q0_servo'] * UM:.1f} um simulated, "
         f"{v['quasi_static_q0_servo'] * UM:.1f} um quasi-static estimate).")
-    qs, _ = _peak(sv, "q0_deformation", petal="A1")
+    qs, _ = peak_time(sv, "q0_deformation", petal="A1")
     out["q0-drives"] = (f"servo {qs * UM:.1f} um, elastic hinge {q0 * MM:.2f} mm",
                         f"agree: the servo's is {q0 / qs:.0f} times smaller." if qs < 0.1 * q0 else
                         f"differ: the servo's is only {q0 / qs:.1f} times smaller.")
-    m = {k.split("/")[1]: _peak(ds, "q0_deformation", petal="A1")[0] for k, ds in runs.items() if k.startswith("fig10/")}
+    m = {k.split("/")[1]: peak_time(ds, "q0_deformation", petal="A1")[0] for k, ds in runs.items() if k.startswith("fig10/")}
     shell = m.get("ancf-shell", math.nan)
     plate, hcm = m.get("ancf-plate", math.nan) / shell - 1, m.get("hcm", math.nan) / shell - 1
 
@@ -206,7 +195,7 @@ def compare(runs, est) -> list[Statement]:
         f"{100 * hcm:+.1f}%, its history within {100 * history_gap('hcm'):.1f}% of the peak (linear modes: "
         f"no geometric stiffening, which a 9 mm deflection of a 0.33 m petal barely needs; where it "
         f"parts first is the root's membrane response, e.g. the surface RMS).")
-    point = {k: _peak(runs[k], "pointing_deviation")[0] for k in ("strategy-a1", "strategy-a1a5", "strategy-a1a3a5a7")}
+    point = {k: peak_time(runs[k], "pointing_deviation")[0] for k in ("strategy-a1", "strategy-a1a5", "strategy-a1a3a5a7")}
     a1, sym = point["strategy-a1"], max(point["strategy-a1a5"], point["strategy-a1a3a5a7"])
     out["pointing-order"] = (
         "A1 {:.3g} deg, A1+A5 {:.2g} deg, four {:.2g} deg (peaks)".format(*(x * DEG for x in point.values())),
@@ -214,7 +203,7 @@ def compare(runs, est) -> list[Statement]:
           f"agree: the symmetric strategies' peaks are {sym / a1:.2g} of A1 alone's")
          + " (the symmetric petals' reaction torques cancel)." if sym < 0.1 * a1 else
          f"differ: the symmetric strategies reach {sym / a1:.2f} of A1 alone's."))
-    z = {k: (_peak(runs[k], "mirror_center_displacement", xyz="z")[0], _peak(runs[k], "satellite_displacement", xyz="z")[0])
+    z = {k: (peak_time(runs[k], "mirror_center_displacement", xyz="z")[0], peak_time(runs[k], "satellite_displacement", xyz="z")[0])
          for k in ("strategy-a1", "strategy-a1a5", "strategy-a1a3a5a7")}
     zm = [x[0] for x in z.values()]
     zs = [x[1] for x in z.values()]

@@ -174,7 +174,7 @@ _FIELDS = {"w = x^2/2": (lambda x, y: (x * x / 2, x, 0 * x, 1.0, 0.0, 0.0)),
 def _exact_bending_energy(mesh, field, s, lam, focal_length, curved, n=12) -> float:
     """``1/2 int kappa . D kappa dA`` of ``r = R + s w e_z`` on the exact surface (analytic
     derivatives, n x n Gauss points over each element's chart)."""
-    from ..elements.kirchhoff import _tensor_to_voigt
+    from ..elements.shell_reference import tensor_to_voigt
     from .quadrature_helpers import chart_rule
     x, wts = chart_rule(mesh, n)
     X, Y = x[:, 0], x[:, 1]
@@ -195,7 +195,7 @@ def _exact_bending_energy(mesh, field, s, lam, focal_length, curved, n=12) -> fl
     e1 = R1 / np.linalg.norm(R1, axis=-1, keepdims=True)
     G, E = np.stack([R1, R2], -1), np.stack([e1, np.cross(N0, e1)], -1)
     c = np.linalg.solve(G.swapaxes(-1, -2) @ G, G.swapaxes(-1, -2) @ E)
-    kap = -np.einsum("...ij,...j->...i", _tensor_to_voigt(c), b - B0)
+    kap = -np.einsum("...ij,...j->...i", tensor_to_voigt(c), b - B0)
     D = np.asarray(lam.abd)[3:, 3:]
     return 0.5 * float(np.sum(wts * L0 * np.einsum("qi,ij,qj->q", kap, D, kap)))
 
