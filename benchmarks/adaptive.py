@@ -16,7 +16,7 @@ import time
 import numpy as np
 
 from petalsim.fdst.presets import get_preset
-from petalsim.fdst.run import run_scenario
+from petalsim.fdst.stream import run_scenario
 
 
 def run(sc):

@@ -20,7 +20,7 @@ import numpy as np
 
 from petalsim.fdst.names import PETALS
 from petalsim.fdst.presets import get_preset
-from petalsim.fdst.run import run_scenario
+from petalsim.fdst.stream import run_scenario
 
 
 def peaks(sc):

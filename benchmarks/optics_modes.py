@@ -15,7 +15,7 @@ import json
 import time
 
 from petalsim.fdst.presets import get_preset
-from petalsim.fdst.run import run_scenario
+from petalsim.fdst.stream import run_scenario
 
 
 def one(sc):

@@ -124,7 +124,7 @@ def _fmt(x):
 # ---------------------------------------------------------------------------------------- telescope
 def _telescope_run(preset, t_end, dt=None, rho_inf=None, keep=False, label=None, overrides=None):
     from petalsim.fdst.presets import get_preset
-    from petalsim.fdst.run import run_scenario
+    from petalsim.fdst.stream import run_scenario
     sim = {"t_end": t_end}
     if dt is not None:
         sim["dt"] = dt

@@ -139,3 +139,39 @@ def test_rigid_fits_recover_known_rigid_motions():
     R, t = rigid_fits(items)
     for k, (Q, shift) in enumerate(truth):
         assert np.abs(R[k] - Q).max() < 1e-12 and np.abs(t[k] - shift).max() < 1e-12
+
+
+def _synthetic_run():
+    """A Dataset of four outputs: A1 opens and deploys at t = 0.2 s, A2 reads deployed without
+    moving (a held petal at its stop), the others stay folded; Q0 peaks (in magnitude) on A3."""
+    import xarray as xr
+
+    from petalsim.fdst.names import PETALS
+    t = np.array([0.0, 0.1, 0.2, 0.3])
+    angle = np.zeros((4, 8))
+    angle[:, 0] = [0.0, 0.5, 1.48, 1.48]
+    deployed = np.zeros((4, 8))
+    deployed[2:, 0] = 1.0
+    deployed[:, 1] = 1.0
+    q0 = np.zeros((4, 8))
+    q0[1, 2] = -3e-5
+    q0[2, 0] = 2e-5
+    return xr.Dataset({"opening_angle": (("time", "petal"), angle),
+                       "petal_deployed": (("time", "petal"), deployed),
+                       "q0_deformation": (("time", "petal"), q0)},
+                      coords={"time": t, "petal": list(PETALS)})
+
+
+def test_one_definition_of_the_deploy_time_and_the_peaks():
+    """The run summary (results.nc, the CLI) and the sweeps' metrics give the same deploy times
+    (a petal that never moved has none) and peaks, from one definition (petalsim.fdst.summary)."""
+    from petalsim.fdst.summary import compute_metrics, peak_time, summarize
+    ds = _synthetic_run()
+    summary = summarize(ds)
+    metrics = compute_metrics(ds, ["deploy_time", "q0_deformation_peak"])
+    expected = [0.2] + [np.nan] * 7
+    np.testing.assert_array_equal(summary["deploy_times"], expected)
+    np.testing.assert_array_equal(metrics["deploy_time"], expected)
+    assert summary["q0_deformation"] == metrics["q0_deformation_peak"] == 3e-5
+    assert summary["q0_petal"] == "A3"
+    assert peak_time(ds, "q0_deformation", petal="A1") == (2e-5, 0.2)

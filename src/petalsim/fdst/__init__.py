@@ -1,4 +1,4 @@
-"""The flower-like deployable space telescope (F-DST): presets, model, metrics and run.
+"""The flower-like deployable space telescope (F-DST): presets, model, metrics, runs and sweeps.
 
 Workflow::
 
@@ -14,7 +14,8 @@ from __future__ import annotations
 from .presets import PRESETS, Preset, get_preset, preset_names
 
 _LAZY = {  # name -> submodule that defines it
-    "run_scenario": "run", "RunSummary": "run", "Frame": "run",
+    "run_scenario": "stream", "RunSummary": "stream", "Frame": "stream",
+    "summarize": "summary", "format_summary": "summary",
     "VARIABLES": "metrics", "MirrorGeometry": "geometry", "modes": "modes", "ModalAnalysis": "modes",
 }
 

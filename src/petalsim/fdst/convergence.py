@@ -108,6 +108,16 @@ def _shell(sc: Scenario) -> dict:
     return shell_options(sc)
 
 
+def _clamped_frequencies_and_deflection(sc, mesh, lam, clamped, n_modes, loaded):
+    """The lowest ``n_modes`` frequencies [Hz] of ``mesh`` clamped at the nodes ``clamped`` and
+    the z deflection [m] of the nodes ``loaded`` under 1 N along z there."""
+    model = ShellModel(mesh, lam, **_shell(sc))
+    model.clamp(clamped)
+    f = model.modes(n_modes)[0]
+    model.add_force(loaded, (0.0, 0.0, 1.0))
+    return f, model.displacement(model.solve_linear(), loaded)[0, 2]
+
+
 def clamped_petal(sc: Scenario | None = None, levels=LEVELS) -> list[ConvergenceRow]:
     """Petal A1 clamped on its hinge edge: f1..f4 [Hz] and the Q0 deflection under 1 N [m]."""
     sc = sc or Scenario()
@@ -117,12 +127,8 @@ def clamped_petal(sc: Scenario | None = None, levels=LEVELS) -> list[Convergence
         m = refined_mesh_spec(sc, L)
         mesh = fmesh.paraboloid_petal(g.focal_length, 0.5 * g.center_circumdiameter, g.aperture_radius,
                                        m["petal_n_radial"], m["petal_n_circ"], 0, m["petal_ratio"])
-        model = ShellModel(mesh, lam, **_shell(sc))
-        model.clamp(mesh.node_sets["hinge_edge"])
-        f = model.modes(4)[0]
-        q0 = mesh.node_sets["rim_mid"]
-        model.add_force(q0, (0.0, 0.0, 1.0))
-        w = model.displacement(model.solve_linear(), q0)[0, 2]
+        f, w = _clamped_frequencies_and_deflection(sc, mesh, lam, mesh.node_sets["hinge_edge"], 4,
+                                                   mesh.node_sets["rim_mid"])
         vals.append([*f, w])
     names = [(f"f{i + 1}", "Hz") for i in range(4)] + [("Q0 deflection, 1 N", "m")]
     return _rows("clamped petal", names, vals, levels)
@@ -137,12 +143,8 @@ def center_on_hub(sc: Scenario | None = None, levels=LEVELS) -> list[Convergence
         m = refined_mesh_spec(sc, L)
         mesh = fmesh.paraboloid_octagon_ring(g.focal_length, 0.5 * g.center_circumdiameter, g.hub_radius,
                                               m["center_n"], m["center_n_radial"], m["center_ratio"])
-        model = ShellModel(mesh, lam, **_shell(sc))
-        model.clamp(mesh.node_sets["hub"])
-        f = model.modes(3)[0]
         j = int(mesh.node_sets["edge0"][m["center_n"] // 2])
-        model.add_force([j], (0.0, 0.0, 1.0))
-        w = model.displacement(model.solve_linear(), [j])[0, 2]
+        f, w = _clamped_frequencies_and_deflection(sc, mesh, lam, mesh.node_sets["hub"], 3, [j])
         vals.append([w, *f])
     names = [("JQ0 deflection, 1 N", "m")] + [(f"f{i + 1}", "Hz") for i in range(3)]
     return _rows("center on hub", names, vals, levels)

@@ -14,6 +14,10 @@ from pathlib import Path
 
 import numpy as np
 
+from ..errors import InputError
+from .inputs import resolve_scenario
+from .names import PETALS
+
 #: the methods a petal can be built with (``petals.Ak.method``)
 METHODS = ("ancf-shell", "ancf-plate", "hcm")
 LABELS = {"ancf-shell": "ANCF shell (curved)", "ancf-plate": "ANCF plate (flat)",
@@ -25,10 +29,7 @@ def compare(scenario="method-comparison", methods=METHODS, *, petal: str = "A1",
     """Run ``scenario`` once per method of ``petal`` (the others keep theirs). Returns
     ``{method: Dataset}``; with ``out`` each run is written to ``out/<method>/`` and the figure to
     ``out/q0_by_method.png``."""
-    from ..errors import InputError
-    from .names import PETALS
-    from .inputs import resolve_scenario
-    from .run import run
+    from .run import run              # (loaded when a comparison runs: the model and solvers)
     if petal not in PETALS:
         raise InputError(f"petal: must be one of {', '.join(PETALS)}, got {petal!r}")
     bad = [m for m in methods if m not in METHODS]

@@ -22,6 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from .. import units
+from ..errors import InputError
 
 __all__ = ["write_plots", "plot", "PLOTS", "plot_zernike", "plot_surface_maps", "plot_frequencies"]
 
@@ -174,7 +175,6 @@ def plot(ds, variable: str, ax=None, unit: str | None = None):
     its display unit (or ``unit``); per-petal variables show the moving petals. Returns the axis.
     """
     if variable not in ds.data_vars:
-        from ..errors import InputError
         raise InputError(f"variable: {variable!r} is not in the results; they hold "
                          f"{', '.join(sorted(ds.data_vars))}")
     spec = next((s for s in PLOTS if variable in s.variables or variable in s.panels), None)

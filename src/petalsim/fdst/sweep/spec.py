@@ -10,7 +10,11 @@ from pathlib import Path
 
 import numpy as np
 
+from ... import units
 from ...errors import InputError
+from ...schema import schema_fields
+from ..presets import PRESETS
+from ..scenario import Scenario
 from ..summary import DEFAULT_METRICS, METRICS
 
 #: the keys of a sweep file
@@ -69,8 +73,6 @@ def _nested(dotted: dict) -> dict:
 
 
 def _units_of():
-    from ..scenario import Scenario
-    from ...schema import schema_fields
     return {f.path: f.unit for f in schema_fields(Scenario, collapse=False)}
 
 
@@ -101,7 +103,6 @@ def _apply(base, where, dotted: dict):
 
 def _display_number(where, v, unit):
     """A number in the field's display unit ``unit``, or a string with its own unit converted to it."""
-    from ... import units
     if isinstance(v, bool) or not isinstance(v, (int, float, str)):
         raise InputError(f"{where}: expected a number or a string with a unit, got {v!r}")
     if isinstance(v, str):
@@ -179,7 +180,6 @@ def load_sweep(source, root=None) -> SweepSpec:
     base_name = data["base"]
     if not isinstance(base_name, str):
         raise InputError(f"base: expected a preset name or a scenario file, got {base_name!r}")
-    from ..presets import PRESETS
     target = base_name if base_name in PRESETS else str(root / base_name)
     try:
         base = resolve_scenario(target)
