@@ -21,7 +21,7 @@ from dataclasses import dataclass
 
 from .. import materials
 from ..errors import InputError
-from ..solvers.names import LINEAR_SOLVERS
+from ..solvers.options import LINEAR_SOLVERS
 from ..schema import (NON_NEGATIVE, POSITIVE, Choice, Document, Range, format_schema as _format,
                       load, param, same_rows, schema_fields, show as _show, si as _q)
 from .names import PETALS
