@@ -421,11 +421,7 @@ class Document:
 
     @classmethod
     def from_toml(cls, text: str, source: str = "<string>"):
-        try:
-            data = tomllib.loads(text)
-        except tomllib.TOMLDecodeError as exc:
-            raise InputError(f"{source}: invalid TOML: {' '.join(str(exc).split())}") from None
-        return cls.from_dict(data)
+        return cls.from_dict(parse_toml(text, source))
 
     def to_dict(self) -> dict:
         """The TOML form: display units, every field explicit."""
@@ -449,8 +445,17 @@ class Document:
         return type(self).from_dict(_merge(self.to_dict(), overrides))
 
 
-def load(cls, path, kind: str = "TOML"):
-    """Read and validate a TOML file (a ``kind`` file) of schema ``cls``. Raises InputError (one line) on any problem."""
+def parse_toml(text: str, source: str = "<string>") -> dict:
+    """The content of TOML ``text``; InputError (one line naming ``source``) if it is not TOML."""
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise InputError(f"{source}: invalid TOML: {' '.join(str(exc).split())}") from None
+
+
+def read_toml(path, kind: str = "TOML") -> tuple[str, dict]:
+    """``(text, content)`` of the TOML file ``path`` (a ``kind`` file); InputError (one line
+    naming the file) if it cannot be read or is not TOML."""
     p = Path(path)
     try:
         text = p.read_text()
@@ -460,4 +465,9 @@ def load(cls, path, kind: str = "TOML"):
         raise InputError(f"{path}: is a directory, not a TOML file") from None
     except (OSError, UnicodeDecodeError) as exc:
         raise InputError(f"{path}: cannot read: {' '.join(str(exc).split())}") from None
-    return cls.from_toml(text, source=str(path))
+    return text, parse_toml(text, str(path))
+
+
+def load(cls, path, kind: str = "TOML"):
+    """Read and validate a TOML file (a ``kind`` file) of schema ``cls``. Raises InputError (one line) on any problem."""
+    return cls.from_dict(read_toml(path, kind)[1])

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import hashlib
 import json
-import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -12,7 +11,7 @@ import numpy as np
 
 from ... import units
 from ...errors import InputError
-from ...schema import schema_fields
+from ...schema import read_toml, schema_fields
 from ..presets import PRESETS
 from ..scenario import Scenario
 from ..summary import DEFAULT_METRICS, METRICS
@@ -161,16 +160,7 @@ def load_sweep(source, root=None) -> SweepSpec:
         text = ""
     else:
         path = Path(source)
-        try:
-            text = path.read_text()
-        except FileNotFoundError:
-            raise InputError(f"{path}: no such sweep file") from None
-        except (OSError, UnicodeDecodeError) as exc:
-            raise InputError(f"{path}: cannot read: {_one_line(exc)}") from None
-        try:
-            data = tomllib.loads(text)
-        except tomllib.TOMLDecodeError as exc:
-            raise InputError(f"{path}: invalid TOML: {_one_line(exc)}") from None
+        text, data = read_toml(path, "sweep")
         src, root = str(path), path.parent
     for key in data:
         if key not in _TOP_KEYS:
