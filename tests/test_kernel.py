@@ -1,6 +1,6 @@
 """The compiled shell kernel against the reference implementation.
 
-``KirchhoffShell._element_reference`` is the vectorized NumPy formulation the element is specified
+``petalsim.elements.shell_numpy.element_forces`` is the vectorized NumPy formulation the element is specified
 by (finite-difference tangent, rigid motion, invariance, patch tests: test_shell_element.py); the
 Numba kernel must reproduce its forces, damping forces and tangent to round-off.
 """

@@ -1,7 +1,7 @@
 """Numba kernel of the ANCF thin shell: forces (elastic + Kelvin-Voigt damping), tangent and
 CSR scatter in one pass over the elements.
 
-The algebra of :meth:`petalsim.elements.kirchhoff.KirchhoffShell._element_reference`, as loops on
+The algebra of :func:`petalsim.elements.shell_numpy.element_forces`, as loops on
 small fixed-size arrays that stay in cache. Per element:
 
 1. ``g = S c`` (and ``g_v = S v`` when damped) at all points, ``S (n_qp, 5, 12)`` the element's
@@ -426,7 +426,7 @@ def shell_kernel(qc, vc, betas, elastic, ecoef, S, ST, wdA, Tm, Aref, Bref, P, a
 def strain_energy_kernel(qc, ecoef, S, wdA, Tm, Aref, Bref, P, abd):  # pragma: no cover - compiled
     """Strain energy ``U = 1/2 sum_e sum_q wdA (e . ABD e)`` [J], ``e = (eps, kappa)`` the
     assumed membrane strains and curvatures of
-    :meth:`petalsim.elements.kirchhoff.KirchhoffShell._strains` (same algebra, one element at a
+    :func:`petalsim.elements.shell_numpy.strains` (same algebra, one element at a
     time: the output path evaluates it at every frame); the sum of
     :func:`element_energy_kernel`'s."""
     out = np.empty(wdA.shape[0])

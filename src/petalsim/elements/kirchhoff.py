@@ -39,9 +39,8 @@ adds the tangent straight into the CSR data) and ``"reference"`` (the vectorized
 formulation in this module, the specification; tested to agree to round-off).
 ``PETALSIM_KERNEL`` selects one.
 
-This module holds the element class and the dispatch between the two kernels, with the NumPy
-path (:meth:`KirchhoffShell._element_reference`, the specification the compiled kernel is tested
-against). The reference kinematics are :mod:`petalsim.elements.shell_reference`, the tangent's
+This module holds the element class and the dispatch between the two kernels; the NumPy
+formulation is :mod:`petalsim.elements.shell_numpy`. The reference kinematics are :mod:`petalsim.elements.shell_reference`, the tangent's
 sparsity :mod:`petalsim.elements.shell_sparsity`, mass and loads
 :mod:`petalsim.elements.shell_loads`, strain recovery :mod:`petalsim.elements.shell_recovery`.
 """
@@ -56,27 +55,18 @@ import scipy.sparse as sp
 from ..errors import InputError
 from ..mesh import ShellMesh
 from ..threads import map_chunks, run_balanced
-from . import acm, shell_loads, shell_recovery
+from . import acm, shell_loads, shell_numpy, shell_recovery
 from .membrane import DEFAULT_STABILIZATION, assumed_strain_operator
 from .quadrature import square_rule
 from .shell_loads import SurfaceRule
-from .shell_reference import dot as _dot, metric, reference_geometry
+from .shell_reference import reference_geometry
 from .shell_sparsity import CsrPattern, csr_pattern, tangent_parts
 
 __all__ = ["KirchhoffShell", "SurfaceRule", "default_backend", "tangent_parts"]
 
 _BACKENDS = ("numba", "reference")
-_EYE3 = np.eye(3)
 #: largest condition number of an element's nodal functionals (a distortion check)
 _MAX_CONDITIONING = 1e10
-
-
-def _skew(v: np.ndarray) -> np.ndarray:
-    """Cross-product matrices ``[v]x`` of ``v (..., 3)``: shape (..., 3, 3)."""
-    z = np.zeros(v.shape[:-1])
-    return np.stack([np.stack([z, -v[..., 2], v[..., 1]], -1),
-                     np.stack([v[..., 2], z, -v[..., 0]], -1),
-                     np.stack([-v[..., 1], v[..., 0], z], -1)], -2)
 
 
 #: smallest chunk of elements per thread for the forces: handing a chunk to a sleeping thread
@@ -210,32 +200,6 @@ class KirchhoffShell:
         c = np.asarray(q, dtype=float).reshape(-1, 3)[self.ecoef]
         return np.einsum("eqdk,ekc->eqdc", self.S, c)
 
-    def _strains(self, g: np.ndarray):
-        """Assumed membrane strains, curvatures ``(n_el, nq, 3)`` each, the normal and ``L``."""
-        r1, r2 = g[..., 0, :], g[..., 1, :]
-        a = np.cross(r1, r2)
-        L = np.linalg.norm(a, axis=-1)
-        n = a / L[..., None]
-        X = metric(r1, r2) - self.A
-        X = np.einsum("eqr,erc->eqc", self.P, X)
-        b = np.einsum("...kc,...c->...k", g[..., 2:, :], n) - self.B
-        eps = 0.5 * np.einsum("...ij,...j->...i", self.Tm, X)
-        kap = -np.einsum("...ij,...j->...i", self.Tm, b)
-        return eps, kap, n, L
-
-    def _strain_rates(self, g: np.ndarray, gd: np.ndarray, n: np.ndarray, L: np.ndarray):
-        """Rates ``(eps_dot, kappa_dot)`` of the strains at ``g`` moving with ``gd`` (exact, linear
-        in ``gd``: zero for any rigid motion)."""
-        r1, r2, d1, d2 = g[..., 0, :], g[..., 1, :], gd[..., 0, :], gd[..., 1, :]
-        ad = np.cross(d1, r2) + np.cross(r1, d2)
-        nd = (ad - n * _dot(n, ad)[..., None]) / L[..., None]
-        Xd = np.stack([2 * _dot(r1, d1), 2 * _dot(r2, d2), _dot(r1, d2) + _dot(r2, d1)], -1)
-        Xd = np.einsum("eqr,erc->eqc", self.P, Xd)
-        bd = (np.einsum("...kc,...c->...k", gd[..., 2:, :], n)
-              + np.einsum("...kc,...c->...k", g[..., 2:, :], nd))
-        return (0.5 * np.einsum("...ij,...j->...i", self.Tm, Xd),
-                -np.einsum("...ij,...j->...i", self.Tm, bd))
-
     def strain_energy(self, q: np.ndarray, backend: str | None = None) -> float:
         """Strain energy ``U(q)`` [J]."""
         if (self._backend if backend is None else backend) == "numba":
@@ -243,7 +207,7 @@ class KirchhoffShell:
             qc = np.ascontiguousarray(np.asarray(q, dtype=float).reshape(-1, 3))
             return float(strain_energy_kernel(qc, self.ecoef, self.S, self.wdA, self.Tm, self.A,
                                               self.B, self.P, self._abd))
-        eps, kap, _, _ = self._strains(self.kinematics(q))
+        eps, kap, _, _ = shell_numpy.strains(self, self.kinematics(q))
         e = np.concatenate([eps, kap], -1)
         s = np.einsum("eij,eqj->eqi", self._abd, e)
         return float(0.5 * np.sum(self.wdA * np.sum(e * s, -1)))
@@ -310,77 +274,9 @@ class KirchhoffShell:
         return np.bincount(self.edofs.ravel(), weights=fe.ravel(), minlength=self.n_dof), self._pattern.matrix(data)
 
     def _element_reference(self, q, tangent, v, beta, elastic):
-        """Element forces ``(n_el, 36)`` (edofs order) and tangents ``(n_el, 36, 36)`` (NumPy)."""
-        S, w, Tm, P = self.S, self.wdA, self.Tm, self.P
-        g = self.kinematics(q)
-        eps, kap, n, L = self._strains(g)
-        sig = np.einsum("eij,eqj->eqi", self._abd, np.concatenate([eps, kap], -1))
-        if not elastic:
-            sig = np.zeros_like(sig)
-        if v is not None:
-            epsd, kapd = self._strain_rates(g, self.kinematics(v), n, L)
-            sig = sig + beta * np.einsum("eij,eqj->eqi", self._abd, np.concatenate([epsd, kapd], -1))
-        # force weights: of X (membrane, mapped back through the assumed-strain operator) and of b
-        n_p = np.einsum("eqr,erc->eqc", P, 0.5 * np.einsum("...ji,...j->...i", Tm, sig[..., :3]))
-        m_p = -np.einsum("...ji,...j->...i", Tm, sig[..., 3:])
-        r1, r2 = g[..., 0, :], g[..., 1, :]
-        cvec = np.einsum("...k,...kc->...c", m_p, g[..., 2:, :])
-        Pn = _EYE3 - n[..., :, None] * n[..., None, :]
-        rho = np.einsum("...ij,...j->...i", Pn, cvec) / L[..., None]
-        fg = np.empty_like(g)
-        fg[..., 0, :] = 2 * n_p[..., 0:1] * r1 + n_p[..., 2:3] * r2 + np.cross(r2, rho)
-        fg[..., 1, :] = 2 * n_p[..., 1:2] * r2 + n_p[..., 2:3] * r1 + np.cross(rho, r1)
-        fg[..., 2:, :] = m_p[..., :, None] * n[..., None, :]
-        fg *= w[..., None, None]
-        fe = np.einsum("eqdk,eqdc->ekc", S, fg).reshape(-1, 36)
-        if not tangent:
-            return fe, None
-
-        ne, nq = w.shape
-        # material part: strain rows in element dofs (k, c) -> 3 k + c
-        dX = np.zeros((ne, nq, 3, 5, 3))
-        dX[..., 0, 0, :] = 2 * r1
-        dX[..., 1, 1, :] = 2 * r2
-        dX[..., 2, 0, :] = r2
-        dX[..., 2, 1, :] = r1
-        BX = np.einsum("eqidc,eqdk->eqikc", dX, S).reshape(ne, nq, 3, 36)
-        BX = np.einsum("eqr,erim->eqim", P, BX)
-        rho_k = np.einsum("...ij,...kj->...ki", Pn, g[..., 2:, :]) / L[..., None, None]   # (..., 3, 3)
-        db = np.zeros((ne, nq, 3, 5, 3))
-        db[..., :, 0, :] = np.cross(r2[..., None, :], rho_k)
-        db[..., :, 1, :] = np.cross(rho_k, r1[..., None, :])
-        for k in range(3):
-            db[..., k, 2 + k, :] = n
-        Bb = np.einsum("eqidc,eqdk->eqikc", db, S).reshape(ne, nq, 3, 36)
-        Bm = np.concatenate([0.5 * np.einsum("eqij,eqjm->eqim", Tm, BX),
-                             -np.einsum("eqij,eqjm->eqim", Tm, Bb)], axis=2)        # (ne, nq, 6, 36)
-        Ke = np.einsum("eq,eqim,eij,eqjn->emn", w, Bm, self._abd, Bm, optimize=True)
-
-        # geometric part at each point in the derivative space (5 x 3) x (5 x 3)
-        Kg = np.zeros((ne, nq, 5, 3, 5, 3))
-        nc = _dot(n, cvec)[..., None, None]
-        nn = n[..., :, None] * n[..., None, :]
-        H = (-(cvec[..., :, None] * n[..., None, :]) - (n[..., :, None] * cvec[..., None, :])
-             - nc * _EYE3 + 3 * nc * nn) / (L ** 2)[..., None, None]
-        A1, A2 = -_skew(r2), _skew(r1)
-        A1t, A2t = A1.swapaxes(-1, -2), A2.swapaxes(-1, -2)
-        K12 = A1t @ H @ A2 - _skew(rho) + n_p[..., 2, None, None] * _EYE3
-        Kg[..., 0, :, 0, :] = A1t @ H @ A1 + 2 * n_p[..., 0, None, None] * _EYE3
-        Kg[..., 1, :, 1, :] = A2t @ H @ A2 + 2 * n_p[..., 1, None, None] * _EYE3
-        Kg[..., 0, :, 1, :] = K12
-        Kg[..., 1, :, 0, :] = K12.swapaxes(-1, -2)
-        dn1 = Pn @ A1 / L[..., None, None]
-        dn2 = Pn @ A2 / L[..., None, None]
-        for k in range(3):
-            mk = m_p[..., k, None, None]
-            Kg[..., 2 + k, :, 0, :] += mk * dn1
-            Kg[..., 0, :, 2 + k, :] += mk * dn1.swapaxes(-1, -2)
-            Kg[..., 2 + k, :, 1, :] += mk * dn2
-            Kg[..., 1, :, 2 + k, :] += mk * dn2.swapaxes(-1, -2)
-        Kg *= w[..., None, None, None, None]
-        Kgeo = np.einsum("eqdk,eqdamb,eqml->ekalb", S, Kg, S, optimize=True).reshape(ne, 36, 36)
-        K = Ke + Kgeo
-        return fe, 0.5 * (K + K.swapaxes(-1, -2))
+        """Element forces ``(n_el, 36)`` (edofs order) and tangents ``(n_el, 36, 36)`` of the
+        NumPy formulation (:func:`petalsim.elements.shell_numpy.element_forces`)."""
+        return shell_numpy.element_forces(self, q, tangent, v, beta, elastic)
 
     # ------------------------------------------------------------------ sparsity, mass, loads, recovery
     @cached_property
