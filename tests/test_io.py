@@ -177,3 +177,30 @@ def test_progress_bar_plain_and_tty():
     assert s.getvalue().startswith("\r[") and "#" * 28 in s.getvalue() and s.getvalue().endswith("\n")
     assert format_duration(95) == "1m35s" and format_duration(3725) == "1h02m"
     assert format_duration(float("nan")) == "?"
+
+
+def test_output_folder_checks_are_one_implementation(tmp_path):
+    """io.folders: a file or a missing parent is refused naming the field; a folder with files is
+    refused unless forced or holding the resumable sub-folder; force removes only the named
+    outputs of an earlier run."""
+    from petalsim.errors import InputError
+    from petalsim.io.folders import check_output_folder, prepare_output
+    (tmp_path / "file").write_text("x")
+    with pytest.raises(InputError, match=r"^--out: .* exists and is not a directory$"):
+        check_output_folder(tmp_path / "file", field="--out")
+    with pytest.raises(InputError, match=r"^out: the parent directory of .* does not exist$"):
+        check_output_folder(tmp_path / "no" / "such")
+    busy = tmp_path / "busy"
+    busy.mkdir()
+    (busy / "results.nc").write_text("old")
+    (busy / "notes.txt").write_text("mine")
+    with pytest.raises(InputError, match=r"^out: .* is not empty; choose another folder or add --force$"):
+        check_output_folder(busy, hint="add --force")
+    with pytest.raises(InputError, match="holds no earlier runs/"):
+        check_output_folder(busy, resumable="runs")
+    (busy / "runs").mkdir()
+    assert check_output_folder(busy, resumable="runs") == busy
+    assert prepare_output(busy, ("results.nc", "runs"), force=True) == busy
+    assert sorted(p.name for p in busy.iterdir()) == ["notes.txt"]
+    fresh = prepare_output(tmp_path / "fresh", ("results.nc",))
+    assert fresh.is_dir() and not any(fresh.iterdir())

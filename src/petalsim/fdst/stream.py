@@ -51,6 +51,11 @@ class Frame:
 
 @dataclass
 class RunSummary:
+    """How a run ended (``status`` completed, failed or interrupted, and why), its step count,
+    wall time [s] and output count, the last output's values, the integrator's statistics, the
+    surface map of the last deployed output, the Zernike fit's condition number and the wall
+    time [s] of the modal analyses."""
+
     status: str            # "completed", "failed" or "interrupted"
     message: str
     n_steps: int
