@@ -19,11 +19,10 @@ SRC = Path(petalsim.__file__).resolve().parent
 ROOT = SRC.parent.parent
 TIMEOUT = 300          # [s] for each child interpreter (a hung child fails instead of blocking CI)
 
-#: module pairs (importer, imported) of cycles inside solvers/ and mbs/, whose split is the
-#: work of those packages; each pair breaks one cycle. Empty once they are cut.
+#: module pairs (importer, imported) of cycles inside mbs/, whose split is the work of that
+#: package; each pair breaks one cycle. Empty once they are cut.
 ALLOWED_EDGES = {
     ("petalsim.mbs.system", "petalsim.mbs.results"),
-    ("petalsim.solvers.pardiso", "petalsim.solvers.linalg"),
 }
 
 
