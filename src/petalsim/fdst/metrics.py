@@ -18,8 +18,8 @@ name -> (dimensions after ``time``, SI units, long name).
   petal is not deployed) against the ideal paraboloid carried by the hub frame, the deviation
   along the paraboloid's normal, area weighted; ``surface_rms_total_ptt`` the same after removing
   the aperture's best-fit piston, tip and tilt;
-* the optics of the deployed aperture (``zernike``, ``wavefront_rms``, ``strehl``,
-  ``strehl_psf``, ``segment_piston/tip/tilt``): defined in :mod:`petalsim.fdst.optics`.
+* the optics of the deployed aperture (``zernike``, ``zernike_surface``, ``wavefront_rms``,
+  ``strehl``, ``strehl_psf``, ``psf_phase_step``, ``segment_piston/tip/tilt``): defined in :mod:`petalsim.fdst.optics`.
 """
 from __future__ import annotations
 
@@ -47,10 +47,12 @@ VARIABLES: dict[str, tuple[tuple[str, ...], str, str]] = {
     "surface_rms": (("submirror",), "m", "area-weighted RMS normal deviation of each sub-mirror from its reference shape after removing its best-fit rigid motion"),
     "surface_rms_total": ((), "m", "area-weighted RMS deviation of the deployed aperture from the ideal paraboloid carried by the hub, along its normal (NaN while a petal is not deployed)"),
     "surface_rms_total_ptt": ((), "m", "surface_rms_total after removing the aperture's best-fit piston, tip and tilt"),
-    "zernike": (("noll",), "m", "Noll Zernike coefficients of the surface error normal to the ideal paraboloid over the aperture disk, area-weighted least-squares fit on the segmented domain the shells cover (NaN while a petal is not deployed)"),
-    "wavefront_rms": ((), "m", "RMS wavefront error (twice the axial surface error, normal incidence) after removing piston, tip and tilt"),
-    "strehl": ((), "1", "Strehl ratio at optics.wavelength, extended Marechal approximation"),
-    "strehl_psf": ((), "1", "Strehl ratio at optics.wavelength, peak of the FFT point-spread function of the gridded pupil (NaN unless optics.psf)"),
+    "zernike": (("noll",), "m", "Noll Zernike coefficients of the on-axis optical path difference 2 e_n cos(alpha) (metres of OPD, positive where the wavefront leads) over the aperture disk, pupil-area-weighted least-squares fit on the segmented domain the shells cover (NaN while a petal is not deployed)"),
+    "zernike_surface": (("noll",), "m", "the same fit of the surface error e_n normal to the ideal paraboloid (metres of surface)"),
+    "wavefront_rms": ((), "m", "pupil-area-weighted RMS of the on-axis optical path difference 2 e_n cos(alpha) after removing its best-fit piston, tip and tilt"),
+    "strehl": ((), "1", "Strehl ratio at optics.wavelength, extended Marechal approximation of wavefront_rms"),
+    "strehl_psf": ((), "1", "Strehl ratio at optics.wavelength, peak of the FFT point-spread function of the pupil grid carrying the OPD (NaN unless optics.psf, and where psf_phase_step exceeds half a wave)"),
+    "psf_phase_step": ((), "1", "largest OPD step between neighbouring pixels of one sub-mirror on the pupil grid, in waves at optics.wavelength (NaN unless optics.psf)"),
     "segment_piston": (("petal",), "m", "piston of each petal's surface relative to the best-fit whole mirror (normal to the paraboloid)"),
     "segment_tip": (("petal",), "rad", "slope along x of each petal's surface relative to the best-fit whole mirror"),
     "segment_tilt": (("petal",), "rad", "slope along y of each petal's surface relative to the best-fit whole mirror"),

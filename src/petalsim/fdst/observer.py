@@ -10,7 +10,7 @@ from . import metrics as mt
 from ._metrics_numba import quadrature_positions_kernel
 from .names import SUBMIRRORS
 from .model import FdstModel
-from .optics import ApertureOptics
+from .optics import MAP_RULE, ApertureOptics
 
 
 def submirror_meshes(geometry) -> list:
@@ -79,16 +79,34 @@ class FdstObserver:
         self.initial = None
         self.optics_spec = model.scenario.optics
         self._optics = None
-        #: the deployed aperture's points in the ideal mirror's frame at the last deployed frame
-        self.aperture_points = None
+        self._map_stack = None
+        #: ``(q, hub origin, hub rotation)`` of the last deployed frame (None before)
+        self.aperture_state = None
 
     @property
     def optics(self) -> ApertureOptics:
         """The aperture optics (built at the first deployed frame: pupil grid, Zernike fit)."""
         if self._optics is None:
-            self._optics = ApertureOptics(self.rules, self.meshes, self.focal_length,
+            els = [self.m.elements[n] for n in SUBMIRRORS]
+            map_rules = [el.surface_rule(MAP_RULE) for el in els]
+            n_coef = np.cumsum([0] + [el.n_dof // 3 for el in els])
+            self._map_stack = (
+                np.ascontiguousarray(np.vstack([r.shape for r in map_rules]), dtype=float),
+                np.ascontiguousarray(np.vstack([r.ecoef + n_coef[i] for i, r in enumerate(map_rules)]),
+                                     dtype=np.int64))
+            self._optics = ApertureOptics(self.rules, map_rules, self.meshes, self.focal_length,
                                           self.m.geometry.aperture_radius, self.optics_spec)
         return self._optics
+
+    def map_points(self, state=None) -> np.ndarray:
+        """The map rule's current points ``(p, 3)`` in the ideal mirror's frame of a deployed
+        ``state`` (:attr:`aperture_state` by default)."""
+        q, t_hub, R_hub = self.aperture_state if state is None else state
+        self.optics                                           # builds the map rule's stack
+        shape, ecoef = self._map_stack
+        x = np.empty((shape.shape[0] * shape.shape[1], 3))
+        quadrature_positions_kernel(self._surface_coefficients(q), ecoef, shape, x)
+        return (x - t_hub) @ R_hub
 
     # ---------------------------------------------------------------- state access
     def coords(self, q, i) -> np.ndarray:
@@ -233,14 +251,15 @@ class FdstObserver:
         deployed = np.abs(angles) <= mt.DEPLOYED_TOLERANCE
         total = total_ptt = np.nan
         optics = ApertureOptics.undeployed(self.optics_spec.n_zernike)
-        self.aperture_points = None
+        self.aperture_state = None
         if deployed.all() and not any(self.m.geometry.flat_petals):   # a flat plate is no mirror
             y = (x_all - t_hub) @ R_hub                       # back into the ideal mirror's frame
             d = mt.paraboloid_deviation(y, self.focal_length)
             total, total_ptt = mt.weighted_rms(d, w_all), mt.weighted_rms(d, w_all, y[:, :2])
             if self.optics_spec.enabled:
-                optics = self.optics(y)
-                self.aperture_points = y
+                self.aperture_state = (q, t_hub, R_hub)
+                y_map = self.map_points() if self.optics_spec.psf else None
+                optics = self.optics(y, y_map)
         return {"surface_rms": rms, "surface_rms_total": total, "surface_rms_total_ptt": total_ptt,
                 "petal_deployed": deployed.astype(float), **optics}
 

@@ -55,7 +55,8 @@ class Frame:
     """One output step: ``time`` [s], ``step`` (steps taken), ``values`` (name -> array, SI),
     ``surface`` = (points, displacement, deformation) each (n, 3) [m] or None, on the first
     frame ``mesh_cells`` = (quads (n_q, 4), submirror id (n_q,): 0 = C, 1..8 = A1..A8), the
-    aperture's ``surface_map`` (n, n) [m] on the pupil grid at a map time (``optics.map_times``)
+    aperture's ``surface_map`` (a :class:`~petalsim.fdst.optics.SurfaceMap`) at a map time
+    (``optics.map_times``)
     and the ``modes`` (a :class:`~petalsim.fdst.modes.ModalState`) at a modes time."""
 
     time: float
@@ -63,7 +64,7 @@ class Frame:
     values: dict
     surface: tuple | None = None
     mesh_cells: tuple | None = None
-    surface_map: np.ndarray | None = None      # (n, n) [m] at a map time (optics.map_times)
+    surface_map: object | None = None          # a SurfaceMap at a map time (optics.map_times)
     modes: object | None = None                # a ModalState at a modes time (modes.every)
 
 
@@ -76,7 +77,7 @@ class RunSummary:
     frames: int = 0
     final: dict = field(default_factory=dict)
     stats: dict = field(default_factory=dict)
-    final_map: tuple | None = None      # (time [s], map (n, n) [m]) of the last deployed output
+    final_map: tuple | None = None      # (time [s], SurfaceMap) of the last deployed output
     zernike_condition: float = float("nan")
     modal_seconds: float = 0.0
 
@@ -125,12 +126,12 @@ def run_scenario(scenario, *, on_output=None, should_stop=None, newton: NewtonOp
                             surfaces)
         frame = Frame(float(st.t), info.step, vals, surface,
                       obs.mesh_cells() if n_frames[0] == 0 else None)
-        if obs.aperture_points is not None:
-            last_deployed[0] = (float(st.t), obs.aperture_points)
+        if obs.aperture_state is not None:
+            last_deployed[0] = (float(st.t), obs.aperture_state)
             if map_times and st.t >= map_times[0] - 0.5 * sim.dt * out.every:
                 while map_times and st.t >= map_times[0] - 0.5 * sim.dt * out.every:
                     map_times.pop(0)
-                frame.surface_map = obs.optics.surface_map(obs.aperture_points)
+                frame.surface_map = obs.optics.surface_map(obs.map_points())
         frame.modes = modes
         n_frames[0] += 1
         last.clear()
@@ -182,8 +183,8 @@ def run_scenario(scenario, *, on_output=None, should_stop=None, newton: NewtonOp
                          _time.perf_counter() - t_wall, n_frames[0], dict(last),
                          dict(rec.stats, linear_solver=integ.linear_solver))
     if not scenario.optics.map_times and last_deployed[0] is not None:
-        t_map, y = last_deployed[0]
-        summary.final_map = (t_map, obs.optics.surface_map(y))
+        t_map, state = last_deployed[0]
+        summary.final_map = (t_map, obs.optics.surface_map(obs.map_points(state)))
     summary.zernike_condition = obs._optics.zfit.condition if obs._optics is not None else float("nan")
     summary.modal_seconds = modal.seconds
     return summary
@@ -338,6 +339,7 @@ def run(scenario, out=None, *, t_end=None, progress=False, vtu=True, plots=True,
     from ..io.vtk import MirrorAnimation
     from ..optics import zernike_name
     from .metrics import VARIABLES
+    from .optics import set_phase_step_attr, set_sampling_attrs
     sc = resolve_scenario(scenario, t_end)
     if not sc.deploying:
         warnings.warn(f"scenario {sc.name!r}: no petal deploys (every drive is 'hold'); the run only "
@@ -357,7 +359,8 @@ def run(scenario, out=None, *, t_end=None, progress=False, vtu=True, plots=True,
                                    "noll": tuple(range(1, n_z + 1))})
     writer.set_static("zernike_name", ("noll",), np.array([zernike_name(j) for j in range(1, n_z + 1)], dtype=object),
                       "1", "name of the Noll term")
-    extras = _Extras(writer, sc.geometry.aperture_radius)
+    set_sampling_attrs(writer, sc.optics)
+    extras = _Extras(writer, sc.optics.pupil_samples)
     anim = None
     if folder is not None and vtu and sc.output.vtu_every > 0:
         (folder / "vtu").mkdir()
@@ -399,7 +402,9 @@ def run(scenario, out=None, *, t_end=None, progress=False, vtu=True, plots=True,
     writer.set_attrs(wall_time=wall, n_steps=n_steps, n_newton=int(stats.get("n_newton", -1)),
                      n_factorizations=int(stats.get("n_factorizations", -1)),
                      linear_solver=str(stats.get("linear_solver", "")))
-    writer.set_attrs(**{f"summary_{k}": v for k, v in summarize(writer.dataset()).items()})
+    frames = writer.dataset()
+    writer.set_attrs(**{f"summary_{k}": v for k, v in summarize(frames).items()})
+    set_phase_step_attr(writer, frames)
     writer.close(status, message)
     if anim is not None:
         if extras.deployed_modes is not None and anim.quads is not None:
@@ -424,8 +429,8 @@ class _Extras:
     """The results that are not time series: the surface maps at their times and the modal
     analyses, set on the writer as they come (so a killed run keeps them up to its last flush)."""
 
-    def __init__(self, writer, radius: float):
-        self.writer, self.radius = writer, float(radius)
+    def __init__(self, writer, pupil_samples: int):
+        self.writer, self.pupil_samples = writer, int(pupil_samples)
         self.maps, self.modes = [], []
         self.deployed_modes = None
 
@@ -451,15 +456,8 @@ class _Extras:
                               modal_wall_time=getattr(summary, "modal_seconds", 0.0))
 
     def _write_maps(self):
-        n = self.maps[0][1].shape[0]
-        from ..optics import PupilGrid
-        x = PupilGrid.centres(self.radius, n)
-        self.writer.set_static(
-            "surface_error_map", ("map_time", "pupil_y", "pupil_x"), np.stack([m for _, m in self.maps]),
-            "m", "surface error normal to the ideal paraboloid on the pupil grid (NaN outside the aperture)",
-            coords={"map_time": ([t for t, _ in self.maps], "s", "time of the map"),
-                    "pupil_x": (x, "m", "pixel centre x in the ideal mirror's frame"),
-                    "pupil_y": (x, "m", "pixel centre y in the ideal mirror's frame")})
+        from .optics import write_surface_maps
+        write_surface_maps(self.writer, self.maps, self.pupil_samples)
 
     def _write_modes(self):
         from .modes import PARTS, VARIABLES as MODAL

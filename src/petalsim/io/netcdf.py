@@ -91,6 +91,7 @@ class ResultsWriter:
         self._data: dict[str, np.ndarray] = {}
         self._static: dict[str, tuple] = {}
         self._static_coords: dict[str, tuple] = {}
+        self._variable_attrs: dict[str, dict] = {}
         self.n_frames = 0
         self._flushed_frames = -1
         self._last_flush = -math.inf
@@ -166,6 +167,11 @@ class ResultsWriter:
         for d, (values, u, ln) in (coords or {}).items():
             self._static_coords[d] = (np.asarray(values), {"units": str(u), "long_name": str(ln)})
 
+    def set_variable_attrs(self, name: str, **attrs) -> None:
+        """Add or replace attributes of variable ``name`` (beside its ``units`` and
+        ``long_name``; written with the next flush, ignored while the variable is absent)."""
+        self._variable_attrs.setdefault(name, {}).update({k: _attr(v) for k, v in attrs.items()})
+
     def set_attrs(self, **attrs) -> None:
         """Add or replace global attributes (written with the next flush)."""
         self.attrs.update({k: _attr(v) for k, v in attrs.items()})
@@ -200,6 +206,10 @@ class ResultsWriter:
                     coords[d] = (d, values, c_attrs)
                 elif d in self.coords and d not in coords:
                     coords[d] = (d, np.array(self.coords[d]))
+        for name, extra in self._variable_attrs.items():
+            if name in data_vars:
+                dims, arr, attrs_ = data_vars[name]
+                data_vars[name] = (dims, arr, {**attrs_, **extra})
         attrs = dict(self.attrs)
         attrs.update(status=self.status, stop_reason=self.stop_reason, n_frames=n,
                      last_time=self.last_time)

@@ -1,8 +1,7 @@
 """The pupil of a mirror on a square grid, its point-spread function and the Strehl ratio.
 
-For a mirror at normal incidence the wavefront error is twice the surface error along the axis,
-``W = 2 dz``, and the pupil function is ``P exp(2 pi i W / lambda)`` with ``P`` the aperture's
-indicator. The far-field point-spread function is ``|F[P exp(i phi)]|^2`` (Fraunhofer; Goodman,
+The pupil function of a wavefront carrying the optical path difference ``W`` [m] (positive where
+it leads) is ``P exp(2 pi i W / lambda)`` with ``P`` the aperture's indicator. The far-field point-spread function is ``|F[P exp(i phi)]|^2`` (Fraunhofer; Goodman,
 *Introduction to Fourier Optics*, ch. 4); the Strehl ratio is its peak over the peak of the
 unaberrated pupil's, ``|F[P]|^2(0) = (sum P)^2``. For small aberrations it approaches the
 extended Marechal approximation ``S = exp(-(2 pi sigma_W / lambda)^2)`` (Mahajan 1983, JOSA 73,
@@ -37,6 +36,27 @@ def psf(mask: np.ndarray, wavefront: np.ndarray, wavelength: float, pad: int = 4
 def fft_strehl(mask: np.ndarray, wavefront: np.ndarray, wavelength: float, pad: int = 4) -> float:
     """Strehl ratio from the peak of :func:`psf`."""
     return float(psf(mask, wavefront, wavelength, pad).max())
+
+
+def phase_step(wavefront: np.ndarray, owner: np.ndarray, wavelength: float) -> float:
+    """The largest difference of ``wavefront (n, n)`` [m] between neighbouring pixels (along a
+    row or a column) of the same part, ``owner (n, n)`` >= 0 (-1 outside the aperture), in
+    waves at ``wavelength`` [m]; 0 with no such pair.
+
+    The pupil grid samples the phase without aliasing while this stays below half a wave: a
+    local tilt of more than half a wave per pixel diffracts light beyond the focal field the FFT
+    represents (``n lambda / 2D`` from the axis) and folds it back (Nyquist). Steps across a
+    gap or between parts are excluded: there each pixel's phase is exact, a step is no
+    sampling of a slope."""
+    w = np.asarray(wavefront, float)
+    steps = [0.0]
+    for axis in (0, 1):
+        a, b = (w[:-1], w[1:]) if axis == 0 else (w[:, :-1], w[:, 1:])
+        oa, ob = (owner[:-1], owner[1:]) if axis == 0 else (owner[:, :-1], owner[:, 1:])
+        same = (oa >= 0) & (oa == ob)
+        if same.any():
+            steps.append(float(np.abs(a - b)[same].max()))
+    return max(steps) / float(wavelength)
 
 
 def points_in_quads(px: np.ndarray, py: np.ndarray, quads: np.ndarray) -> np.ndarray:
@@ -88,6 +108,8 @@ class PupilGrid:
         for k, (qi, _) in enumerate(parts):
             hit = points_in_quads(X, Y, quads[qi]) & (owner < 0)
             owner[hit] = k
+        #: the part (index into ``parts``) of each pixel ``(n, n)``, -1 outside the aperture
+        self.owner = owner
         self.mask = owner >= 0
         inside = np.flatnonzero(self.mask.ravel())
         targets = np.column_stack([X.ravel()[inside], Y.ravel()[inside]])
