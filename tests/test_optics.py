@@ -137,11 +137,12 @@ def test_marechal_against_fft_psf_on_the_aperture(aperture):
     c = np.zeros(opt.zfit.n_terms)
     c[5], c[7] = 1.0, 0.6
     d = opt.zfit.basis @ c
-    W = d * (lam / 20.0) / np.sqrt(opt.w @ d ** 2 / opt.w.sum())
-    img = opt.grid.image(W)
+    W = d * (lam / 20.0) / opt.pupil_rms(d)
+    geo = opt.map_geometry
+    d_map = zernike_basis(opt.zfit.n_terms, geo.xy[:, 0], geo.xy[:, 1], opt.radius) @ c
+    img = opt.grid.image(d_map * (lam / 20.0) / opt.pupil_rms(d))
     s_fft = fft_strehl(opt.grid.mask, img, lam)
-    sigma = np.sqrt(opt.w @ W ** 2 / opt.w.sum())
-    assert s_fft == pytest.approx(float(marechal_strehl(sigma, lam)), rel=0.02)
+    assert s_fft == pytest.approx(float(marechal_strehl(opt.pupil_rms(W), lam)), rel=0.02)
 
 
 def test_pupil_grid_interpolates_linear_fields_exactly():
@@ -173,9 +174,10 @@ def test_segment_errors_vanish_for_a_whole_mirror_plane(aperture):
     assert np.abs(v["segment_piston"]).max() < 1e-6 * 40e-9
     assert np.abs(np.r_[v["segment_tip"], v["segment_tilt"]]).max() < 1e-6 * 2e-7
     assert np.abs(v["zernike"][3:]).max() < 1e-6 * np.abs(v["zernike"][:3]).max()
-    # the wavefront is the axial error, e_n sqrt(1 + r^2/4f^2): not quite a plane
+    # the OPD is 2 e_n cos(alpha): not quite a plane
     R, f = sc.geometry.aperture_radius, sc.geometry.focal_length
     assert v["wavefront_rms"] < 2.0 * (40e-9 + 3e-7 * R) * R ** 2 / (8 * f ** 2)
+    assert np.abs(v["zernike_surface"][3:]).max() < 1e-6 * np.abs(v["zernike_surface"][:3]).max()
 
 
 def test_segment_piston_and_tip_of_displaced_petals(aperture):

@@ -282,6 +282,17 @@ def _cmd_paper(args) -> int:
     return 0 if not res["failed"] else 1
 
 
+def _cmd_export_opd(args) -> int:
+    from .fdst.opd_export import export_opd
+
+    try:
+        paths = export_opd(args.results, args.time, args.out, args.samples)
+    except InputError as exc:                          # the CLI names its own option
+        raise InputError(f"--{exc}" if not str(exc).startswith("results") else str(exc)) from None
+    print("\n".join(str(p) for p in paths))
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     from . import __version__
     p = argparse.ArgumentParser(prog="petalsim", description="Deployment dynamics of flexible "
@@ -352,6 +363,15 @@ def build_parser() -> argparse.ArgumentParser:
     sw.add_argument("--workers", type=int, metavar="N", help="local cluster: worker processes (default: cores)")
     sw.add_argument("--force", action="store_true", help="recompute the points already done")
     sw.set_defaults(func=_cmd_sweep)
+    ex = sub.add_parser("export-opd", help="write a run's aperture OPD map as FITS (poppy, hcipy)",
+                        description="Write the on-axis OPD [m] of the deployed aperture at a kept surface "
+                        "map time as DIR/opd.fits (poppy's sign and keywords, surface error and segment "
+                        "map as extra HDUs) and DIR/transmission.fits.")
+    ex.add_argument("results", metavar="RESULTS.nc", help="results.nc of a run")
+    ex.add_argument("--time", type=float, required=True, metavar="T", help="the map time [s] (optics.map_times)")
+    ex.add_argument("--samples", type=int, metavar="N", help="pixels across the aperture diameter (default: optics.pupil_samples)")
+    ex.add_argument("--out", "-o", metavar="DIR", required=True, help="output folder (created)")
+    ex.set_defaults(func=_cmd_export_opd)
     pa = sub.add_parser("paper", help="run every simulation of the paper and write the report",
                         description="Run the paper's presets (method comparison with three methods, "
                         "elastic hinge and servo, three deployment strategies), draw its Figs. 10-23, "

@@ -234,9 +234,10 @@ class ApertureOptics:
 
 def set_sampling_attrs(writer, spec) -> None:
     """Give every optics variable of a :class:`~petalsim.io.netcdf.ResultsWriter` its
-    ``sampling`` attribute (:func:`sampling`)."""
+    ``sampling`` attribute (:func:`sampling`), and the file the wavelength ``optics_wavelength``."""
     for name, text in sampling(spec).items():
         writer.set_variable_attrs(name, sampling=text)
+    writer.set_attrs(optics_wavelength=spec.wavelength)
 
 
 def set_phase_step_attr(writer, ds) -> None:

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 import scipy.sparse as sp
-from scipy.spatial import Delaunay, cKDTree
+from scipy.spatial import ConvexHull, Delaunay, cKDTree
 
 
 def marechal_strehl(wavefront_rms, wavelength: float):
@@ -133,7 +133,13 @@ class PupilGrid:
     @staticmethod
     def _interpolation(points, targets) -> sp.csr_matrix:
         tri = Delaunay(points)
-        simplex = tri.find_simplex(targets)
+        # the simplex search is slow for targets beyond the hull: those are told apart first by
+        # the hull's half-planes (and take the nearest sample below)
+        eq = ConvexHull(points).equations                        # (h, 3): a x + b y + c <= 0 inside
+        tol = 1e-12 * max(1.0, float(np.abs(points).max()))
+        beyond = (targets @ eq[:, :2].T + eq[:, 2] > tol).any(axis=1)
+        simplex = np.full(len(targets), -1)
+        simplex[~beyond] = tri.find_simplex(targets[~beyond])
         rows, cols, vals = [], [], []
         ok = simplex >= 0
         T = tri.transform[simplex[ok]]                          # (k, 3, 2)
