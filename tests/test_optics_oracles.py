@@ -128,3 +128,37 @@ def test_exported_fits_in_poppy_gives_petalsims_rms_and_strehl(tmp_path):
     assert poppy_rms == pytest.approx(m.rms(), rel=1e-10)
     assert poppy_strehl(el, n, m.diameter, m.wavelength) == pytest.approx(m.strehl(), rel=1e-10)
     assert 0.5 < m.strehl() < 0.99
+
+
+def test_readme_poppy_and_hcipy_examples_run(tmp_path, monkeypatch):
+    """The README's two loading examples run on an exported map: poppy's PSF on the 2 arcsec
+    field (4 x oversampled), hcipy's grid with petalsim's pixel centres."""
+    import re
+    from pathlib import Path
+
+    from petalsim.fdst.model import build_model
+    from petalsim.fdst.observer import FdstObserver
+    from petalsim.fdst.opd_export import export_opd
+    from petalsim.fdst.presets import get_preset
+    from test_optics_definitions import synthetic_results
+
+    sc = get_preset("all-petals")
+    obs = FdstObserver(build_model(sc))
+    R = obs.optics.radius
+    ds = synthetic_results(sc, obs.optics, obs, lambda x, y: 20e-9 * zernike_basis(6, x, y, R)[:, 5],
+                           times=(1.5,))
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "out").mkdir()
+    export_opd(ds, 1.5, "out/opd")
+    text = (Path(__file__).parents[1] / "README.md").read_text()
+    blocks = re.findall(r"```python\n(.*?)```", text, re.S)
+    poppy_block = next(b for b in blocks if "FITSOpticalElement" in b)
+    hcipy_block = next(b for b in blocks if "make_pupil_grid" in b)
+    scope = {}
+    exec(compile(poppy_block, "README.md", "exec"), scope)
+    assert scope["psf"][0].data.shape == (800, 800) and np.isfinite(scope["psf"][0].data).all()
+    scope = {}
+    exec(compile(hcipy_block, "README.md", "exec"), scope)
+    x = np.unique(np.asarray(scope["grid"].x))
+    assert np.allclose(x, (np.arange(128) + 0.5 - 64) * 2 * R / 128, atol=1e-15)
+    assert scope["zernike"].num_modes == 36 and np.isfinite(np.asarray(scope["wf"].electric_field)).all()
