@@ -174,6 +174,7 @@ def test_progress_bar_plain_and_tty():
     bar.update(1.0, 10)
     bar.update(4.0, 40)
     bar.close()
-    assert s.getvalue().startswith("\r[") and "#" * 28 in s.getvalue() and s.getvalue().endswith("\n")
+    out = s.getvalue()
+    assert "\r" in out and "t = 4.000/4 s 100.0%" in out and "steps/s" in out and out.endswith("\n")
     assert format_duration(95) == "1m35s" and format_duration(3725) == "1h02m"
     assert format_duration(float("nan")) == "?"

@@ -7,8 +7,9 @@ Workflow::
         bar.update(t, step)          # cheap: redraws at most every 0.2 s (TTY)
     bar.close("completed")
 
-On a terminal the bar redraws one line in place; otherwise (CI, a log file) it prints a plain
-line every ``plain_interval`` seconds of wall time. No dependency.
+On a terminal the bar is tqdm's, redrawn in place with the step rate beside it; otherwise (CI,
+a log file) it prints a plain line every ``plain_interval`` seconds of wall time, which a log
+keeps as it is (tqdm's carriage returns would run into one line there).
 """
 from __future__ import annotations
 
@@ -41,8 +42,6 @@ class ProgressBar:
         Simulated end time [s].
     stream
         Where to write (default ``sys.stderr``).
-    width
-        Bar width in characters (TTY mode).
     tty
         Force terminal (True) or plain-line (False) mode; default: ``stream.isatty()``.
     plain_interval
@@ -51,11 +50,10 @@ class ProgressBar:
         Text before the bar.
     """
 
-    def __init__(self, t_end: float, stream=None, *, width: int = 28, tty: bool | None = None,
+    def __init__(self, t_end: float, stream=None, *, tty: bool | None = None,
                  min_interval: float = 0.2, plain_interval: float = 10.0, label: str = ""):
         self.t_end = float(t_end)
         self.stream = sys.stderr if stream is None else stream
-        self.width = width
         self.tty = bool(getattr(self.stream, "isatty", lambda: False)()) if tty is None else tty
         self.interval = min_interval if self.tty else plain_interval
         self.label = label
@@ -64,7 +62,13 @@ class ProgressBar:
         self._window = collections.deque(maxlen=50)     # (wall, sim time, steps)
         self._window.append((self.start, 0.0, 0))
         self.t, self.steps = 0.0, 0
-        self._line_len = 0
+        self._tqdm = None
+        if self.tty:
+            from tqdm import tqdm
+            self._tqdm = tqdm(total=self.t_end, file=self.stream, ncols=100, mininterval=min_interval,
+                              desc=label or None, unit="s", leave=True,
+                              bar_format="{desc}{bar:28} t = {n:.3f}/{total:g} s {percentage:5.1f}%"
+                                         "{postfix}  elapsed {elapsed}  ETA {remaining}")
 
     def rates(self) -> tuple[float, float]:
         """Recent ``(steps per wall second, simulated seconds per wall second)``."""
@@ -88,9 +92,6 @@ class ProgressBar:
         elapsed = format_duration(time.monotonic() - self.start)
         core = (f"t = {self.t:.3f}/{self.t_end:g} s {100 * frac:5.1f}%  {rate}  "
                 f"elapsed {elapsed}  ETA {format_duration(self.eta())}")
-        if self.tty:
-            n = int(round(frac * self.width))
-            core = "[" + "#" * n + "." * (self.width - n) + "] " + core
         return (self.label + " " if self.label else "") + core
 
     def update(self, t: float, steps: int | None = None, force: bool = False) -> None:
@@ -105,20 +106,21 @@ class ProgressBar:
             self._last_draw = now
 
     def _draw(self) -> None:
-        line = self.text()
-        if self.tty:
-            pad = max(self._line_len - len(line), 0)
-            self.stream.write("\r" + line + " " * pad)
-            self._line_len = len(line)
-        else:
-            self.stream.write(line + "\n")
+        if self._tqdm is not None:
+            step_rate, _ = self.rates()
+            rate = f"{step_rate:.1f} steps/s" if math.isfinite(step_rate) and self.steps else "- steps/s"
+            self._tqdm.n = min(self.t, self.t_end)
+            self._tqdm.set_postfix_str(rate, refresh=False)
+            self._tqdm.refresh()
+            return
+        self.stream.write(self.text() + "\n")
         self.stream.flush()
 
     def close(self, message: str | None = None) -> None:
         """Draw the final state, end the line, and print ``message`` if given."""
         self._draw()
-        if self.tty:
-            self.stream.write("\n")
+        if self._tqdm is not None:
+            self._tqdm.close()
         if message:
             self.stream.write(message + "\n")
         self.stream.flush()
