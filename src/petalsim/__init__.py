@@ -21,6 +21,7 @@ from .fdst.scenario import Scenario, load_scenario
 from .fdst.presets import PRESETS, fast, get_preset
 from .fdst.run import run
 from .fdst.modes import modes
+from .fdst.opd_export import export_opd, opd_map
 from .io.netcdf import open_results
 from .plots import plot
 from .sweep import sweep

@@ -221,7 +221,8 @@ def _length_unit(peak: float) -> str:
 
 
 def plot_zernike(ds, path, suffix: str = "", n_leading: int = 8) -> bool:
-    """The ``n_leading`` Zernike coefficients with the largest magnitude over the run, over time."""
+    """The ``n_leading`` Zernike coefficients of the OPD with the largest magnitude over the run,
+    over time."""
     if "zernike" not in ds.data_vars or not np.isfinite(ds["zernike"].values).any():
         return False
     from matplotlib.figure import Figure
@@ -237,10 +238,10 @@ def plot_zernike(ds, path, suffix: str = "", n_leading: int = 8) -> bool:
     for j in sorted(lead):
         ax.plot(t, z[:, j] * f, lw=1.2, label=f"Z{j + 1} {names[j]}")
     ax.set_xlabel("time [s]")
-    ax.set_ylabel(f"coefficient (surface RMS) [{unit}]")
+    ax.set_ylabel(f"coefficient (OPD RMS) [{unit}]")
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=7, ncols=2)
-    fig.suptitle("Leading Zernike terms of the surface error (Noll)" + suffix, fontsize=10)
+    fig.suptitle("Leading Zernike terms of the wavefront (OPD, Noll)" + suffix, fontsize=10)
     fig.savefig(path, dpi=110)
     return True
 

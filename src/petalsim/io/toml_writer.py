@@ -1,52 +1,32 @@
-"""A small TOML writer for petalsim's own files (scenarios): tables, scalars, arrays.
+"""TOML text of petalsim's own files (scenarios): nested tables with end-of-line comments.
 
-Only what a scenario needs: strings, booleans, integers, finite floats, (nested) arrays of
-those, and nested tables. Python's :mod:`tomllib` reads the result back.
+Keys and values are written by ``tomli-w`` (strings with its escaping, numbers, booleans); this
+module adds only what tomli-w does not write: the end-of-line comments (each key's unit), a
+header comment, and arrays kept on one line. Python's :mod:`tomllib` reads the result back.
 """
 from __future__ import annotations
 
 import math
-import re
 
-_BARE_KEY = re.compile(r"^[A-Za-z0-9_-]+$")
+import tomli_w
 
-
-_ESCAPES = {'"': '\\"', "\\": "\\\\", "\b": "\\b", "\t": "\\t", "\n": "\\n", "\f": "\\f",
-            "\r": "\\r"}
-
-
-def _basic_string(s: str) -> str:
-    """A TOML basic string: every character as itself (any Unicode scalar value, also beyond
-    the BMP) except the quote, the backslash and the control characters, which are escaped."""
-    out = []
-    for ch in s:
-        if ch in _ESCAPES:
-            out.append(_ESCAPES[ch])
-        elif ord(ch) < 0x20 or ord(ch) == 0x7F:
-            out.append(f"\\u{ord(ch):04X}")
-        else:
-            out.append(ch)
-    return '"' + "".join(out) + '"'
+_ASSIGN = " = 0\n"
 
 
 def _key(k: str) -> str:
-    return k if _BARE_KEY.match(k) else _basic_string(k)
+    """A key, bare or quoted as tomli-w writes it."""
+    return tomli_w.dumps({k: 0})[:-len(_ASSIGN)]
 
 
 def format_value(v) -> str:
-    """One TOML value: ``'500.0'``, ``'"servo"'``, ``'[[0.0, 85.0], [5.0, 0.0]]'``."""
-    if isinstance(v, bool):
-        return "true" if v else "false"
-    if isinstance(v, int):
-        return str(v)
-    if isinstance(v, float):
-        if not math.isfinite(v):
-            raise ValueError(f"TOML cannot hold the non-finite float {v!r}")
-        return repr(v)
-    if isinstance(v, str):
-        return _basic_string(v)
+    """One TOML value: ``'500.0'``, ``'"servo"'``, ``'[[0.0, 85.0], [5.0, 0.0]]'`` (arrays on one
+    line, their scalars as tomli-w writes them)."""
     if isinstance(v, (list, tuple)):
         return "[" + ", ".join(format_value(x) for x in v) + "]"
+    if isinstance(v, float) and not math.isfinite(v):
+        raise ValueError(f"TOML cannot hold the non-finite float {v!r}")
+    if isinstance(v, (bool, int, float, str)):
+        return tomli_w.dumps({"v": v})[len("v = "):-1]
     raise TypeError(f"cannot write {type(v).__name__} {v!r} as a TOML value")
 
 
