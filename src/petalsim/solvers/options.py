@@ -21,6 +21,8 @@ LINEAR_SOLVERS = ("auto", "superlu", "pardiso")
 class NewtonOptions:
     """Newton iteration settings.
 
+    Parameters
+    ----------
     tol : increment tolerance relative to the coordinate scales (:mod:`petalsim.solvers.newton`).
     phi_tol : constraint residual tolerance, relative to each equation's scale (a length [m]
         for position equations, 1 for dimensionless ones).
@@ -29,10 +31,11 @@ class NewtonOptions:
         this bounds the reported reactions' Newton error, far below the index-3 scheme's own
         multiplier error (the responses at 1e-4 against 1e-6: ``benchmarks/README.md``).
     max_iter : iterations per attempt (with old factors up to four times as many, as many as a
-    factorization costs). refactor_rate : contraction rate above which the next step
-    refactorizes while a factorization costs less than ten iterations (above that, at 0.5, and at
-    0.8 beyond forty iterations: slow contraction is then cheaper than a factorization;
-    :mod:`petalsim.solvers.reuse`).
+        factorization costs).
+    refactor_rate : contraction rate above which the next step refactorizes while a
+        factorization costs less than ten iterations (above that, at 0.5, and at 0.8 beyond
+        forty iterations: slow contraction is then cheaper than a factorization;
+        :mod:`petalsim.solvers.reuse`).
     max_step_cuts : step halvings before giving up.
     projection : project the velocities on the velocity constraints after every step (mass
         metric; the accelerations are left as they are); ``None`` = only when ``rho_inf == 1``
