@@ -173,11 +173,14 @@ def test_segment_errors_vanish_for_a_whole_mirror_plane(aperture):
     v = opt(_along_normal(X, e, sc.geometry.focal_length))
     assert np.abs(v["segment_piston"]).max() < 1e-6 * 40e-9
     assert np.abs(np.r_[v["segment_tip"], v["segment_tilt"]]).max() < 1e-6 * 2e-7
-    assert np.abs(v["zernike"][3:]).max() < 1e-6 * np.abs(v["zernike"][:3]).max()
-    # the OPD is 2 e_n cos(alpha): not quite a plane
-    R, f = sc.geometry.aperture_radius, sc.geometry.focal_length
-    assert v["wavefront_rms"] < 2.0 * (40e-9 + 3e-7 * R) * R ** 2 / (8 * f ** 2)
     assert np.abs(v["zernike_surface"][3:]).max() < 1e-6 * np.abs(v["zernike_surface"][:3]).max()
+    # the OPD is 2 e_n cos(alpha): not quite a plane, its other terms below the obliquity's
+    # variation over the aperture (1 - cos(alpha) at the rim) times the plane's
+    R, f = sc.geometry.aperture_radius, sc.geometry.focal_length
+    rim = 1.0 - 1.0 / np.sqrt(1.0 + (R / (2 * f)) ** 2)
+    plane = np.abs(v["zernike"][:3]).max()
+    assert 1e-4 * plane < np.abs(v["zernike"][3:]).max() < rim * plane
+    assert v["wavefront_rms"] < 2.0 * (40e-9 + 3e-7 * R) * R ** 2 / (8 * f ** 2)
 
 
 def test_segment_piston_and_tip_of_displaced_petals(aperture):
