@@ -13,6 +13,7 @@ autodoc_default_options = {"members": True, "undoc-members": False}
 autodoc_typehints = "none"
 napoleon_numpy_docstring = True
 napoleon_use_ivar = True
+napoleon_use_param = False
 html_theme = "alabaster"
 sphinx_gallery_conf = {
     "examples_dirs": "../examples/gallery",
