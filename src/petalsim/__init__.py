@@ -27,6 +27,7 @@ _PUBLIC = {
     "get_preset": (".fdst.presets", "get_preset"),
     "run": (".fdst.run", "run"),
     "modes": (".fdst.modes", "modes"),
+    "export_opd": (".fdst.opd_export", "export_opd"), "opd_map": (".fdst.opd_export", "opd_map"),
     "open_results": (".io.netcdf", "open_results"),
     "plot": (".fdst.plots", "plot"),
     "sweep": (".fdst.sweep", "sweep"),

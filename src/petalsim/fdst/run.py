@@ -23,7 +23,7 @@ import numpy as np
 from .._version import __version__
 from ..io.folders import prepare_output
 from ..io.netcdf import ResultsWriter
-from ..optics import PupilGrid, zernike_name
+from ..optics import zernike_name
 from ..progress import ProgressBar
 from ..solvers import NewtonOptions
 from .animation import MirrorAnimation, write_modes
@@ -31,6 +31,7 @@ from .inputs import build_checked, resolve_scenario
 from .metrics import VARIABLES
 from .modes import PARTS, VARIABLES as MODAL
 from .names import PETALS, SUBMIRRORS
+from .optics import set_phase_step_attr, set_sampling_attrs, write_surface_maps
 from .plots import write_plots
 from .stream import run_scenario
 from .summary import summarize
@@ -88,7 +89,8 @@ def run(scenario, out=None, *, t_end=None, progress=False, vtu=True, plots=True,
                                    "noll": tuple(range(1, n_z + 1))})
     writer.set_static("zernike_name", ("noll",), np.array([zernike_name(j) for j in range(1, n_z + 1)], dtype=object),
                       "1", "name of the Noll term")
-    extras = _Extras(writer, sc.geometry.aperture_radius)
+    set_sampling_attrs(writer, sc.optics)
+    extras = _Extras(writer, sc.optics.pupil_samples)
     anim = None
     if folder is not None and vtu and sc.output.vtu_every > 0:
         (folder / "vtu").mkdir()
@@ -129,7 +131,9 @@ def run(scenario, out=None, *, t_end=None, progress=False, vtu=True, plots=True,
     writer.set_attrs(wall_time=wall, n_steps=n_steps, n_newton=int(stats.get("n_newton", -1)),
                      n_factorizations=int(stats.get("n_factorizations", -1)),
                      linear_solver=str(stats.get("linear_solver", "")))
-    writer.set_attrs(**{f"summary_{k}": v for k, v in summarize(writer.dataset()).items()})
+    frames = writer.dataset()
+    writer.set_attrs(**{f"summary_{k}": v for k, v in summarize(frames).items()})
+    set_phase_step_attr(writer, frames)
     writer.close(status, message)
     if anim is not None:
         if extras.deployed_modes is not None and anim.quads is not None:
@@ -152,8 +156,8 @@ class _Extras:
     """The results that are not time series: the surface maps at their times and the modal
     analyses, set on the writer as they come (so a killed run keeps them up to its last flush)."""
 
-    def __init__(self, writer, radius: float):
-        self.writer, self.radius = writer, float(radius)
+    def __init__(self, writer, pupil_samples: int):
+        self.writer, self.pupil_samples = writer, int(pupil_samples)
         self.maps, self.modes = [], []
         self.deployed_modes = None
 
@@ -179,14 +183,7 @@ class _Extras:
                               modal_wall_time=summary.modal_seconds)
 
     def _write_maps(self):
-        n = self.maps[0][1].shape[0]
-        x = PupilGrid.centres(self.radius, n)
-        self.writer.set_static(
-            "surface_error_map", ("map_time", "pupil_y", "pupil_x"), np.stack([m for _, m in self.maps]),
-            "m", "surface error normal to the ideal paraboloid on the pupil grid (NaN outside the aperture)",
-            coords={"map_time": ([t for t, _ in self.maps], "s", "time of the map"),
-                    "pupil_x": (x, "m", "pixel centre x in the ideal mirror's frame"),
-                    "pupil_y": (x, "m", "pixel centre y in the ideal mirror's frame")})
+        write_surface_maps(self.writer, self.maps, self.pupil_samples)
 
     def _write_modes(self):
         k = len(self.modes[0].frequency)

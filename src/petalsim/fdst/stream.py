@@ -37,7 +37,8 @@ class Frame:
     """One output step: ``time`` [s], ``step`` (steps taken), ``values`` (name -> array, SI),
     ``surface`` = (points, displacement, deformation) each (n, 3) [m] or None, on the first
     frame ``mesh_cells`` = (quads (n_q, 4), submirror id (n_q,): 0 = C, 1..8 = A1..A8), the
-    aperture's ``surface_map`` (n, n) [m] on the pupil grid at a map time (``optics.map_times``)
+    aperture's ``surface_map`` (a :class:`~petalsim.fdst.optics.SurfaceMap`) at a map time
+    (``optics.map_times``)
     and the ``modes`` (a :class:`~petalsim.fdst.modes.ModalState`) at a modes time."""
 
     time: float
@@ -45,7 +46,7 @@ class Frame:
     values: dict
     surface: tuple | None = None
     mesh_cells: tuple | None = None
-    surface_map: np.ndarray | None = None      # (n, n) [m] at a map time (optics.map_times)
+    surface_map: object | None = None          # a SurfaceMap at a map time (optics.map_times)
     modes: object | None = None                # a ModalState at a modes time (modes.every)
 
 
@@ -63,7 +64,7 @@ class RunSummary:
     frames: int = 0
     final: dict = field(default_factory=dict)
     stats: dict = field(default_factory=dict)
-    final_map: tuple | None = None      # (time [s], map (n, n) [m]) of the last deployed output
+    final_map: tuple | None = None      # (time [s], SurfaceMap) of the last deployed output
     zernike_condition: float = float("nan")
     modal_seconds: float = 0.0
 
@@ -112,12 +113,12 @@ def run_scenario(scenario, *, on_output=None, should_stop=None, newton: NewtonOp
                             surfaces)
         frame = Frame(float(st.t), info.step, vals, surface,
                       obs.mesh_cells() if n_frames[0] == 0 else None)
-        if obs.aperture_points is not None:
-            last_deployed[0] = (float(st.t), obs.aperture_points)
+        if obs.aperture_state is not None:
+            last_deployed[0] = (float(st.t), obs.aperture_state)
             if map_times and st.t >= map_times[0] - 0.5 * sim.dt * out.every:
                 while map_times and st.t >= map_times[0] - 0.5 * sim.dt * out.every:
                     map_times.pop(0)
-                frame.surface_map = obs.optics.surface_map(obs.aperture_points)
+                frame.surface_map = obs.optics.surface_map(obs.map_points())
         frame.modes = modes
         n_frames[0] += 1
         last.clear()
@@ -169,8 +170,8 @@ def run_scenario(scenario, *, on_output=None, should_stop=None, newton: NewtonOp
                          _time.perf_counter() - t_wall, n_frames[0], dict(last),
                          dict(rec.stats, linear_solver=integ.linear_solver))
     if not scenario.optics.map_times and last_deployed[0] is not None:
-        t_map, y = last_deployed[0]
-        summary.final_map = (t_map, obs.optics.surface_map(y))
+        t_map, state = last_deployed[0]
+        summary.final_map = (t_map, obs.optics.surface_map(obs.map_points(state)))
     summary.zernike_condition = obs._optics.zfit.condition if obs._optics is not None else float("nan")
     summary.modal_seconds = modal.seconds
     return summary
