@@ -51,10 +51,8 @@ def main(argv=None):
     base = get_preset(a.preset).updated({"simulation": {"t_end": a.t_end}, "optics": {"enabled": False}})
     m = base.mesh
     hcm = base.updated({"petals": {n: {"method": "hcm"} for n in PETALS}, "hcm": {"n_modes": a.modes},
-                        "mesh": {"petal_n_radial": 2 * m.petal_n_radial, "petal_n_circ": 2 * m.petal_n_circ,
-                                 "petal_ratio": m.petal_ratio ** 0.5}})
-    fine_center = {"center_n": 2 * m.center_n, "center_n_radial": 2 * m.center_n_radial,
-                   "center_ratio": m.center_ratio ** 0.5}
+                        "mesh": {"petal_n_radial": 2 * m.petal_n_radial, "petal_n_circ": 2 * m.petal_n_circ}})
+    fine_center = {"center_n": 2 * m.center_n, "center_n_radial": 2 * m.center_n_radial}
     hcm_all = hcm.updated({"center": {"method": "hcm"}, "mesh": fine_center})
     hcm_all_default = base.updated({"center": {"method": "hcm"}, "hcm": {"n_modes": a.modes},
                                     "petals": {n: {"method": "hcm"} for n in PETALS}})

@@ -42,8 +42,8 @@ law = "cycloidal"
 duration = {DURATION}
 [mesh]
 {chr(10).join(f"{k} = {v}" for k, v in MESH.items())}
-center_ratio = 1.0
-petal_ratio = 1.0
+center_grading = 1.0
+petal_grading = 1.0
 quadrature = 3
 [simulation]
 t_end = {T_END}

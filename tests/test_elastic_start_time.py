@@ -24,8 +24,8 @@ import petalsim as ps
 START = 0.5                 # release of the delayed run [s]
 MOTION = 0.1                # simulated after the release [s]
 DT, EVERY = 1e-3, 10
-MESH = {"center_n": 4, "center_n_radial": 1, "center_ratio": 1.0, "petal_n_radial": 1,
-        "petal_n_circ": 4, "petal_ratio": 1.0, "quadrature": 3}
+MESH = {"center_n": 4, "center_n_radial": 1, "center_grading": 1.0, "petal_n_radial": 1,
+        "petal_n_circ": 4, "petal_grading": 1.0, "quadrature": 3}
 
 
 def _run(support, start_time, t_end):

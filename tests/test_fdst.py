@@ -9,8 +9,8 @@ from petalsim.fdst.run import run_scenario
 from petalsim.units import nmm_per_deg_to_nm_per_rad, nmms_per_deg_to_nms_per_rad
 from petalsim.verify.rigid_petal import elastic_hinge_history, petal_inertia
 
-COARSE = {"mesh": {"center_n": 4, "center_n_radial": 2, "center_ratio": 1.0, "petal_n_radial": 2,
-                   "petal_n_circ": 4, "petal_ratio": 1.0}, "output": {"every": 5, "vtu_every": 0}}
+COARSE = {"mesh": {"center_n": 4, "center_n_radial": 2, "center_grading": 1.0, "petal_n_radial": 2,
+                   "petal_n_circ": 4, "petal_grading": 1.0}, "output": {"every": 5, "vtu_every": 0}}
 
 
 def _run(preset, t_end, dt, newton=None, **extra):

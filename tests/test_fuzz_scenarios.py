@@ -137,10 +137,11 @@ SPEC = {
     "laminate.structural_damping": F("float", "s", 1e-4, **NONNEG),
     "mesh.center_n": F("int", None, 4, lo=2),
     "mesh.center_n_radial": F("int", None, 6, lo=1),
-    "mesh.center_ratio": F("float", "1", 1.3, lo=1.0, hi=4.0),
+    "mesh.center_grading": F("float", "1", 1.3 ** 6, lo=1.0, hi=20.0),
     "mesh.petal_n_radial": F("int", None, 6, lo=1),
     "mesh.petal_n_circ": F("int", None, 8, lo=2),
-    "mesh.petal_ratio": F("float", "1", 1.3, lo=1.0, hi=4.0),
+    "mesh.petal_grading": F("float", "1", 1.3 ** 6, lo=1.0, hi=20.0),
+    "mesh.hinge_grading": F("float", "1", 1.0, lo=1.0, hi=20.0),
     "mesh.quadrature": F("int", None, 3, lo=3, hi=8),
     "mesh.membrane": F("choice", default="assumed", choices=("assumed", "compatible")),
     "mesh.membrane_stabilization": F("float", "1", 0.1, lo=0.0, hi=1.0, lo_open=True),
@@ -392,9 +393,9 @@ def valid_scenario(draw):
     put("mesh.petal_n_circ", pk.choice((4, 8)))
     put("mesh.center_n_radial", pk.integer(1, 2))
     put("mesh.petal_n_radial", pk.integer(1, 2))
-    for key in ("center_ratio", "petal_ratio"):
+    for key in ("center_grading", "petal_grading", "hinge_grading"):
         if maybe():
-            put(f"mesh.{key}", *quantity(pk, "1", 1.0, 4.0, edges=(1.0, 4.0)))
+            put(f"mesh.{key}", *quantity(pk, "1", 1.0, 20.0, edges=(1.0, 20.0)))
     if maybe():
         put("mesh.quadrature", pk.integer(3, 8))
     if maybe():

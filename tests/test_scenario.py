@@ -124,7 +124,7 @@ BAD = [
     ({"mesh": {"quadrature": 2}}, ["mesh.quadrature", "[3, 8]", "2"]),
     ({"mesh": {"membrane": "mixed"}}, ["mesh.membrane", "'mixed'", "'assumed', 'compatible'"]),
     ({"mesh": {"membrane_stabilization": 0}}, ["mesh.membrane_stabilization", "(0, 1]"]),
-    ({"mesh": {"petal_ratio": 0.5}}, ["mesh.petal_ratio", "[1, 4]", "0.5"]),
+    ({"mesh": {"petal_grading": 0.5}}, ["mesh.petal_grading", "[1, 20]", "0.5"]),
     ({"geometry": {"hub_radius": 200}}, ["geometry.hub_radius", "apothem", "200 mm"]),
     ({"servo": {"law": "table"}}, ["servo.table", "required", "law = 'table'"]),
     ({"servo": {"law": "sine"}}, ["servo.law", "'sine'", "'cycloidal'"]),
@@ -177,7 +177,7 @@ CUSTOM = {
                  "custom": {"E1": 1810, "E2": 103, "G12": 71.7, "G13": 71.7, "G23": 37.8,
                             "nu12": 0.28, "density": "1.65 g/cm^3"}},
     "mesh": {"center_n": 8, "petal_n_radial": 5, "petal_n_circ": 4, "quadrature": 3,
-             "membrane": "compatible", "petal_ratio": 1.7},
+             "membrane": "compatible", "petal_grading": 1.7},
     "petals": {"A1": {"drive": "elastic", "fold_angle": 80.3}, "A5": {"drive": "servo", "start_time": 0.7},
                "A2": {"fold": "forward"}},
     "elastic": {"stiffness": 31.7, "free_angle_offset": 12.5, "latch": False},
@@ -282,8 +282,8 @@ def test_servo_breakpoints_reach_the_compiled_model():
     shifted by each petal's start time: adaptive steps end there."""
     from petalsim.fdst.run import build_checked
     from petalsim.fdst.scenario import servo_breakpoints
-    coarse = {"mesh": {"center_n": 4, "center_n_radial": 1, "center_ratio": 1.0, "petal_n_radial": 1,
-                       "petal_n_circ": 4, "petal_ratio": 1.0, "quadrature": 3}}
+    coarse = {"mesh": {"center_n": 4, "center_n_radial": 1, "center_grading": 1.0, "petal_n_radial": 1,
+                       "petal_n_circ": 4, "petal_grading": 1.0, "quadrature": 3}}
     theta0 = math.radians(85.0)
     sc = get_preset("servo").updated({**coarse, "petals": {"A1": {"start_time": 0.5}}})
     assert servo_breakpoints(sc.servo, theta0) == (0.0, pytest.approx(85.0 / 15.0))

@@ -439,16 +439,24 @@ def spherical_cap(radius: float, hole_angle: float, azimuth: float, n_meridian: 
     return _snapped(mesh, sets)
 
 
-def graded(n: int, ratio: float = 1.0) -> np.ndarray:
-    """``n + 1`` parameters from 0 to 1 whose steps grow geometrically by ``ratio`` (1: equal).
+def graded(n: int, grading: float = 1.0) -> np.ndarray:
+    """``n + 1`` parameters ``t_i = g(i / n)`` from 0 to 1, ``g(x) = (G^x - 1) / (G - 1)`` with
+    ``G = grading`` (1: equal steps).
 
-    Refining a graded line by splitting every step in two gives ``graded(2 n, sqrt(ratio))``, whose
-    even points are those of ``graded(n, ratio)``: nested meshes for convergence studies."""
+    The step size grows smoothly along the line, by the factor ``G`` from the start to the end
+    (in the limit of many steps; consecutive steps grow by ``G^(1/n)``). ``G`` describes the
+    line, not the count: ``graded(k n, G)`` contains every point of ``graded(n, G)`` (its
+    points ``k i``, bit for bit), so refining keeps the meshes nested."""
     n = require_count("n", n)
-    r = require_positive("ratio", ratio)
-    i = np.arange(n + 1)
-    if abs(r - 1.0) < 1e-12:
-        return i / n
-    t = np.expm1(i * np.log(r)) / np.expm1(n * np.log(r))
-    t[-1] = 1.0
-    return t
+    return grading_map(np.arange(n + 1) / n, grading)
+
+
+def grading_map(x: np.ndarray, grading: float = 1.0) -> np.ndarray:
+    """The map ``g(x) = (G^x - 1) / (G - 1)`` of :func:`graded` at parameters ``x`` in [0, 1]
+    (``G = grading`` > 0; the local step grows by ``G`` from ``x = 0`` to ``x = 1``)."""
+    G = require_positive("grading", grading)
+    x = np.asarray(x, dtype=float)
+    if abs(G - 1.0) < 1e-12:
+        return x.copy()
+    t = np.expm1(x * np.log(G)) / np.expm1(np.log(G))
+    return np.where(x >= 1.0, 1.0, t)

@@ -16,6 +16,7 @@ from .presets import PRESETS, Preset, get_preset, preset_names
 _LAZY = {  # name -> submodule that defines it
     "run_scenario": "run", "RunSummary": "run", "Frame": "run",
     "VARIABLES": "metrics", "MirrorGeometry": "geometry", "modes": "modes", "ModalAnalysis": "modes",
+    "refine": "refine",
 }
 
 

@@ -37,11 +37,14 @@ class MirrorGeometry:
     aperture_radius : radius of the deployed mirror [m]
     center_circum_radius : circumradius of the center octagon [m]
     hub_radius : plan-view radius of the rigid hub bonded to the center mirror [m]
-    n_center, n_center_radial, center_ratio : center O-grid: subdivisions per octagon edge, from
-        the hub to the edge, and the growth ratio of the radial steps
-    n_radial, n_circ, petal_ratio : petal subdivisions from the hinge edge to the rim and along
-        the hinge edge, and the growth ratio of the radial steps
+    n_center, n_center_radial, center_grading : center O-grid: subdivisions per octagon edge, from
+        the hub to the edge, and the growth of the radial steps from the hub to the edge
+        (:func:`petalsim.mesh.graded`)
+    n_radial, n_circ, petal_grading : petal subdivisions from the hinge edge to the rim and along
+        the hinge edge, and the growth of the radial steps from the hinge to the rim
     hinge_fractions : positions of the two hinge points along each edge (0..1)
+    hinge_grading : growth of the steps along both sides of every hinge edge away from the hinge
+        points (:func:`petalsim.fdst.mesh.hinge_edge_fractions`; 1 = equal steps)
     flat_petals : per petal, True for the paper's ANCF plate (:func:`petalsim.fdst.mesh.flat_petal`
         on the plane of its hinge line) instead of the paraboloidal shell
     """
@@ -52,11 +55,12 @@ class MirrorGeometry:
     hub_radius: float = 0.03
     n_center: int = 4
     n_center_radial: int = 6
-    center_ratio: float = 1.3
+    center_grading: float = 1.3 ** 6
     n_radial: int = 6
     n_circ: int = 8
-    petal_ratio: float = 1.3
+    petal_grading: float = 1.3 ** 6
     hinge_fractions: tuple[float, float] = (0.25, 0.75)
+    hinge_grading: float = 1.0
     flat_petals: tuple[bool, ...] = (False,) * 8
 
     def __post_init__(self):
@@ -75,7 +79,13 @@ class MirrorGeometry:
     @cached_property
     def center_mesh(self) -> meshes.ShellMesh:
         return fmesh.paraboloid_octagon_ring(self.focal_length, self.center_circum_radius, self.hub_radius,
-                                              self.n_center, self.n_center_radial, self.center_ratio)
+                                              self.n_center, self.n_center_radial, self.center_grading,
+                                              self.edge_fractions(self.n_center))
+
+    def edge_fractions(self, n: int) -> np.ndarray:
+        """Positions ``(n + 1,)`` of the nodes along a hinge edge of ``n`` steps (fractions of
+        the edge), refined toward the hinge points by ``hinge_grading``."""
+        return fmesh.hinge_edge_fractions(n, self.hinge_fractions, self.hinge_grading)
 
     def petal_mesh(self, k: int) -> meshes.ShellMesh:
         return self._petal_meshes[k]
@@ -85,14 +95,15 @@ class MirrorGeometry:
         out = []
         for k in range(8):
             args = (self.focal_length, self.center_circum_radius, self.aperture_radius, self.n_radial,
-                    self.n_circ, k, self.petal_ratio)
+                    self.n_circ, k, self.petal_grading)
+            frac = self.edge_fractions(self.n_circ)
             if self.flat_petals[k]:
                 jc = [int(round(f * self.n_center)) for f in self.hinge_fractions]
                 ends = self.center_mesh.node_sets[f"edge{k}"][jc]
                 z_hinge = float(self.center_mesh.nodes[ends, 2].mean())   # both hinge points: same r
-                out.append(fmesh.flat_petal(*args, height=z_hinge))
+                out.append(fmesh.flat_petal(*args, height=z_hinge, edge_fractions=frac))
             else:
-                out.append(fmesh.paraboloid_petal(*args))
+                out.append(fmesh.paraboloid_petal(*args, edge_fractions=frac))
         return tuple(out)
 
     @property

@@ -11,9 +11,9 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import InputError, require_positive
-from ..mesh import ShellMesh, grid_quads, require_count, from_chart, graded, paraboloid_surface, plane_surface
+from ..mesh import ShellMesh, grid_quads, require_count, from_chart, graded, grading_map, paraboloid_surface, plane_surface
 
-__all__ = ["octagon_vertex", "octagon_edge_points", "paraboloid_octagon", "paraboloid_octagon_ring",
+__all__ = ["octagon_vertex", "octagon_edge_points", "hinge_edge_fractions", "paraboloid_octagon", "paraboloid_octagon_ring",
            "paraboloid_petal", "meridian_directions"]
 
 
@@ -23,17 +23,59 @@ def octagon_vertex(circum_radius: float, j: int) -> np.ndarray:
     return circum_radius * np.array([np.cos(a), np.sin(a)])
 
 
-def octagon_edge_points(circum_radius: float, k: int, n: int) -> np.ndarray:
-    """Plan positions ``(n + 1, 2)`` of ``n + 1`` equally spaced points on octagon edge ``k``.
+def octagon_edge_points(circum_radius: float, k: int, n: int, fractions=None) -> np.ndarray:
+    """Plan positions ``(n + 1, 2)`` of ``n + 1`` points on octagon edge ``k``.
 
     Edge ``k`` runs counter-clockwise from vertex ``k - 1`` (angle ``45 k - 22.5``) to vertex ``k``
-    (angle ``45 k + 22.5``) and is centred on the direction ``45 k`` degrees. Both
-    :func:`paraboloid_octagon` and :func:`paraboloid_petal` place their edge nodes with this
-    function, so matching subdivisions give bit-identical positions.
+    (angle ``45 k + 22.5``) and is centred on the direction ``45 k`` degrees. The points sit at
+    ``fractions`` ``(n + 1,)`` of the edge length (default: equal spacing; see
+    :func:`hinge_edge_fractions`). Both :func:`paraboloid_octagon_ring` and
+    :func:`paraboloid_petal` place their edge nodes with this function, so equal fractions give
+    bit-identical positions.
     """
     v0, v1 = octagon_vertex(circum_radius, k - 1), octagon_vertex(circum_radius, k)
-    t = (np.arange(n + 1) / n)[:, None]
+    t = (np.arange(n + 1) / n if fractions is None else np.asarray(fractions, dtype=float))[:, None]
     return (1.0 - t) * v0 + t * v1
+
+
+def hinge_edge_fractions(n: int, hinge_fractions=(0.25, 0.75), grading: float = 1.0) -> np.ndarray:
+    """``n + 1`` positions along an octagon edge (fractions of its length, 0 to 1) refined toward
+    the two hinge points.
+
+    The hinge points ``f0 < f1`` split the edge into the free end ``[0, f0]``, the bonded segment
+    ``[f0, f1]`` (where the hinge bracket holds the edge) and the free end ``[f1, 1]``, with
+    ``f0 n``, ``(f1 - f0) n`` and ``(1 - f1) n`` steps (whole numbers). In each free end the steps
+    grow away from the hinge point by the factor ``grading`` (:func:`petalsim.mesh.graded`); the
+    bonded segment is split at its middle and each half is graded likewise from its hinge point,
+    so the finest steps sit at the segment's ends, where a shell bonded along a line bends
+    singularly, and the segment's middle is a node when its step count is even. ``grading`` = 1
+    gives equal steps. The fractions depend on the counts only through ``i / n``: the same edge
+    with ``k n`` steps contains these points bit for bit (nested refinement).
+    """
+    n = require_count("n", n)
+    f0, f1 = (float(f) for f in hinge_fractions)
+    j0, j1 = int(round(f0 * n)), int(round(f1 * n))
+    if abs(f0 * n - j0) > 1e-9 or abs(f1 * n - j1) > 1e-9 or not 0 <= j0 < j1 <= n:
+        raise InputError(f"hinge_fractions: {f0:g} and {f1:g} times {n} must be whole numbers "
+                         f"0 <= j0 < j1 <= {n}")
+    G = float(grading)
+    if abs(G - 1.0) < 1e-12:
+        return np.arange(n + 1) / n
+    x = np.arange(n + 1) / n
+    t = np.empty(n + 1)
+    mid = 0.5 * (f0 + f1)
+    left, seg, right = x <= f0, (x > f0) & (x < f1), x >= f1
+    t[left] = f0 - f0 * grading_map((f0 - x[left]) / f0, G) if f0 > 0 else 0.0
+    t[right] = f1 + (1.0 - f1) * grading_map((x[right] - f1) / (1.0 - f1), G) if f1 < 1 else 1.0
+    xs = x[seg]
+    near0 = xs <= mid
+    ts = np.empty_like(xs)
+    h = mid - f0
+    ts[near0] = f0 + h * grading_map((xs[near0] - f0) / h, G)
+    ts[~near0] = f1 - h * grading_map((f1 - xs[~near0]) / h, G)
+    t[seg] = ts
+    t[j0], t[j1] = f0, f1
+    return t
 
 
 def _sector_index(name: str, k) -> int:
@@ -105,16 +147,17 @@ def paraboloid_octagon(focal_length: float, circum_radius: float, n: int) -> She
 
 
 def paraboloid_octagon_ring(focal_length: float, circum_radius: float, hub_radius: float,
-                            n: int, n_radial: int, ratio: float = 1.0) -> ShellMesh:
+                            n: int, n_radial: int, grading: float = 1.0, edge_fractions=None) -> ShellMesh:
     """The F-DST center mirror on its hub: the regular octagon minus the hub disk, in plan view
     lifted onto ``z = r^2 / (4 f)`` (an O-grid).
 
     Octagon as :func:`paraboloid_octagon` (circumradius ``circum_radius``, edge ``k`` centred on
-    ``45 k`` degrees, ``n`` equal segments per edge, the nodes placed by
-    :func:`octagon_edge_points`); the inner boundary is the hub circle ``r = hub_radius`` (the mesh
-    conforms to it). Each of the ``8 n`` edge nodes is joined to the hub circle by a radial line
-    divided into ``n_radial`` steps growing by ``ratio`` outward (:func:`graded`), so the elements
-    are trapezoids with radial sides, ``8 n n_radial`` of them. Chart = plan view ``(x, y)`` [m];
+    ``45 k`` degrees, ``n`` segments per edge with their nodes at ``edge_fractions`` ``(n + 1,)``
+    of the edge, default equal, placed by :func:`octagon_edge_points`); the inner boundary is the
+    hub circle ``r = hub_radius`` (the mesh conforms to it). Each of the ``8 n`` edge nodes is
+    joined to the hub circle by a radial line divided into ``n_radial`` steps growing outward by
+    the factor ``grading`` from the first to the last (:func:`graded`), so the elements are
+    trapezoids with radial sides, ``8 n n_radial`` of them. Chart = plan view ``(x, y)`` [m];
     normal upward. Node ``j + 8 n i`` is on ring ``i`` (0 = hub) and ray ``j`` (counter-clockwise
     from vertex 7 at -22.5 degrees). Node sets: ``hub`` (ring 0, ordered counter-clockwise),
     ``edge0``..``edge7`` (``n + 1`` nodes, vertex ``k - 1`` first; for even ``n`` the midpoint,
@@ -129,9 +172,9 @@ def paraboloid_octagon_ring(focal_length: float, circum_radius: float, hub_radiu
         raise InputError(f"hub_radius: must be below 0.9 x the octagon's apothem "
                          f"({0.9 * rc * np.cos(np.pi / 8):.4g} m), got {hub_radius!r}")
     n, n_radial = require_count("n", n), require_count("n_radial", n_radial)
-    E = np.vstack([octagon_edge_points(rc, k, n)[:-1] for k in range(8)])      # (8 n, 2) rays
+    E = np.vstack([octagon_edge_points(rc, k, n, edge_fractions)[:-1] for k in range(8)])  # (8 n, 2) rays
     H = rh * E / np.linalg.norm(E, axis=1, keepdims=True)
-    t = graded(n_radial, ratio)
+    t = graded(n_radial, grading)
     chart = ((1.0 - t)[:, None, None] * H[None] + t[:, None, None] * E[None]).reshape(-1, 2)
     m = 8 * n
     ids = np.arange((n_radial + 1) * m).reshape(n_radial + 1, m)
@@ -154,26 +197,30 @@ def meridian_directions(uv: np.ndarray) -> np.ndarray:
 
 
 def flat_petal(focal_length: float, circum_radius: float, aperture_radius: float, n_radial: int,
-               n_circ: int, k: int = 0, ratio: float = 1.0, height: float = 0.0) -> ShellMesh:
+               n_circ: int, k: int = 0, grading: float = 1.0, height: float = 0.0,
+               edge_fractions=None) -> ShellMesh:
     """Petal A_{k+1} as a flat plate: the same plan-view outline, nodes, node sets and laminate
     directions as :func:`paraboloid_petal`, on the horizontal plane ``z = height`` (the plane of
     its hinge line: the paper's ANCF plate, which ignores the curvature)."""
-    return paraboloid_petal(focal_length, circum_radius, aperture_radius, n_radial, n_circ, k, ratio,
-                            surface=plane_surface(height))
+    return paraboloid_petal(focal_length, circum_radius, aperture_radius, n_radial, n_circ, k, grading,
+                            surface=plane_surface(height), edge_fractions=edge_fractions)
 
 
 def paraboloid_petal(focal_length: float, circum_radius: float, aperture_radius: float,
-                     n_radial: int, n_circ: int, k: int = 0, ratio: float = 1.0, surface=None) -> ShellMesh:
+                     n_radial: int, n_circ: int, k: int = 0, grading: float = 1.0, surface=None,
+                     edge_fractions=None) -> ShellMesh:
     """Petal A_{k+1} of the F-DST: between octagon edge ``k`` and the rim, on ``z = r^2/(4f)``.
 
     Plan-view region bounded by octagon edge ``k`` (see :func:`paraboloid_octagon`), the rim
     circle ``r = aperture_radius`` and the radial lines at ``45 k -+ 22.5`` degrees through the
     edge's end vertices. Chart = plan view ``(x, y)`` [m]; normal upward (concave side).
 
-    Structured grid: hinge point ``E_j`` (equally spaced on the edge, :func:`octagon_edge_points`)
-    and rim point ``A_j`` (equally spaced in angle), j = 0..n_circ, joined by straight lines
-    divided into ``n_radial`` parts that grow by ``ratio`` from the hinge outward (:func:`graded`;
-    1 = equal parts; exactly radial for the two sides and the middle line).
+    Structured grid: hinge point ``E_j`` at the fraction ``edge_fractions[j]`` of the edge
+    (default: equally spaced; :func:`octagon_edge_points`) and rim point ``A_j`` at the same
+    fraction of the petal's 45-degree arc, j = 0..n_circ, joined by straight lines divided into
+    ``n_radial`` parts that grow from the hinge outward by the factor ``grading`` from the first
+    to the last (:func:`graded`; 1 = equal parts; exactly radial for the two sides and, with
+    fractions symmetric about 1/2, the middle line).
     Node ``i + (n_radial + 1) j`` is the i-th point from the hinge on line j. ``n_circ`` must be
     even. Node sets: ``hinge_edge`` and ``rim`` (ordered counter-clockwise, side0 first),
     ``side0`` (angle ``45 k - 22.5``) and ``side1`` (``45 k + 22.5``) ordered hinge to rim,
@@ -192,10 +239,13 @@ def paraboloid_petal(focal_length: float, circum_radius: float, aperture_radius:
     if n_circ % 2:
         raise InputError(f"n_circ: must be even (so that the rim midpoint Q0 is a node), got {n_circ!r}")
     k = _sector_index("k", k)
-    E = octagon_edge_points(rc, k, n_circ)                                  # (nc+1, 2)
-    phi = np.radians(45.0 * k - 22.5) + np.radians(45.0) * np.arange(n_circ + 1) / n_circ
+    frac = np.arange(n_circ + 1) / n_circ if edge_fractions is None else np.asarray(edge_fractions, float)
+    if frac.shape != (n_circ + 1,):
+        raise InputError(f"edge_fractions: must have n_circ + 1 = {n_circ + 1} entries, got {frac.shape}")
+    E = octagon_edge_points(rc, k, n_circ, frac)                            # (nc+1, 2)
+    phi = np.radians(45.0 * k - 22.5) + np.radians(45.0) * frac
     A = a * np.column_stack([np.cos(phi), np.sin(phi)])
-    t = graded(n_radial, ratio)[None, :, None]
+    t = graded(n_radial, grading)[None, :, None]
     P = (1.0 - t) * E[:, None, :] + t * A[:, None, :]                       # (nc+1, nr+1, 2)
     chart = P.reshape(-1, 2)
     ids = np.arange(chart.shape[0]).reshape(n_circ + 1, n_radial + 1)

@@ -50,8 +50,9 @@ def build_geometry(sc: Scenario) -> MirrorGeometry:
     return MirrorGeometry(focal_length=g.focal_length, aperture_radius=g.aperture_radius,
                           center_circum_radius=0.5 * g.center_circumdiameter, hub_radius=g.hub_radius,
                           n_center=m.center_n, n_center_radial=m.center_n_radial,
-                          center_ratio=m.center_ratio, n_radial=m.petal_n_radial, n_circ=m.petal_n_circ,
-                          petal_ratio=m.petal_ratio, hinge_fractions=tuple(g.hinge_fractions),
+                          center_grading=m.center_grading, n_radial=m.petal_n_radial, n_circ=m.petal_n_circ,
+                          petal_grading=m.petal_grading, hinge_fractions=tuple(g.hinge_fractions),
+                          hinge_grading=m.hinge_grading,
                           flat_petals=tuple(sc.petals[n].method == "ancf-plate" for n in PETALS))
 
 

@@ -155,12 +155,14 @@ class MeshSpec:
     """Shell mesh density per sub-mirror and shell options."""
     center_n: int = param(4, check=Range(2.0), doc="center mirror: subdivisions per octagon edge (an O-grid of 8 x center_n radial lines from the hub circle to the octagon); even")
     center_n_radial: int = param(6, check=Range(1.0), doc="center mirror: subdivisions from the hub circle to the octagon edge")
-    center_ratio: float = param(1.3, unit="1", check=Range(1.0, 4.0),
-                                doc="center mirror: growth ratio of consecutive radial steps from the hub outward (1 = equal steps)")
+    center_grading: float = param(1.3 ** 6, unit="1", check=Range(1.0, 20.0),
+                                  doc="center mirror: growth of the radial steps from the hub circle to the octagon edge, last step over first in the limit of fine meshes (1 = equal steps; it describes the line, not the count, so refined meshes are nested)")
     petal_n_radial: int = param(6, check=Range(1.0), doc="petal subdivisions from hinge edge to rim")
     petal_n_circ: int = param(8, check=Range(2.0), doc="petal subdivisions along the hinge edge; even")
-    petal_ratio: float = param(1.3, unit="1", check=Range(1.0, 4.0),
-                               doc="petal: growth ratio of consecutive radial steps from the hinge edge to the rim (1 = equal steps)")
+    petal_grading: float = param(1.3 ** 6, unit="1", check=Range(1.0, 20.0),
+                                 doc="petal: growth of the radial steps from the hinge edge to the rim, last step over first in the limit of fine meshes (1 = equal steps; nested under refinement)")
+    hinge_grading: float = param(1.0, unit="1", check=Range(1.0, 20.0),
+                                 doc="growth of the steps along every hinge edge (center and petal side) away from the two hinge points, where the bonded segment ends: each free end and each half of the bonded segment is graded from its hinge point (1 = equal steps; nested under refinement)")
     quadrature: int = param(3, check=Range(3.0, 8.0), doc="shell quadrature: n x n Gauss points per element (3: the telescope's frequencies and deflections within 0.2% of 4 x 4 and 6 x 6; 2 x 2 leaves spurious zero-energy modes)")
     membrane: str = param("assumed", check=Choice(("assumed", "compatible")),
                           doc="shell membrane strains: assumed (a linear field per element plus a stabilizing share of the compatible strain: free of membrane locking) or compatible (pointwise; locks on coarse curved meshes)")

@@ -58,8 +58,8 @@ RUNS = tuple([PaperRun(f"fig10/{m}", "method-comparison", {"petals": {"A1": {"me
 ])
 
 #: the quick form: every run this long on this mesh (hinge points stay nodes: center_n % 4 == 0)
-QUICK = {"t_end": 0.3, "mesh": {"center_n": 4, "center_n_radial": 2, "center_ratio": 1.0,
-                                "petal_n_radial": 2, "petal_n_circ": 4, "petal_ratio": 1.0}}
+QUICK = {"t_end": 0.3, "mesh": {"center_n": 4, "center_n_radial": 2, "center_grading": 1.0,
+                                "petal_n_radial": 2, "petal_n_circ": 4, "petal_grading": 1.0}}
 #: what every report run writes: results and scenario, no VTU frames, no per-run plots
 OUTPUT = {"vtu_every": 0, "plots": False}
 #: the step-size check: (preset, window [s]) run at the preset's step and at half of it

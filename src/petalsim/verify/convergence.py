@@ -1,8 +1,8 @@
 """Mesh convergence of what the telescope reports: the study behind the default mesh.
 
 Three nested meshes per study: the default (level 1), twice (2) and four times (4) finer in
-every direction. Refining a graded line by 2 takes the square root of its growth ratio
-(:func:`petalsim.mesh.graded`), so each finer mesh contains the coarser one. From the three values
+every direction (:func:`petalsim.fdst.refine.refine`: the gradings describe the lines, not the
+counts, so each finer mesh contains the coarser one). From the three values
 ``u1, u2, u4`` the observed order ``p = log2((u1 - u2) / (u2 - u4))`` and the Richardson estimate
 ``u_inf = u4 + (u4 - u2) / (2^p - 1)`` (Richardson 1911; Roache 1998, ch. 5) are reported; when the
 differences change sign (not yet asymptotic) the estimate is the finest value and the order is
@@ -97,10 +97,10 @@ def _laminate(sc: Scenario) -> Laminate:
 
 def refined_mesh_spec(sc: Scenario, level: int) -> dict:
     """The scenario's mesh refined ``level`` times in every direction (nested, see module doc)."""
-    m = sc.mesh
-    return {"center_n": m.center_n * level, "center_n_radial": m.center_n_radial * level,
-            "center_ratio": m.center_ratio ** (1.0 / level), "petal_n_radial": m.petal_n_radial * level,
-            "petal_n_circ": m.petal_n_circ * level, "petal_ratio": m.petal_ratio ** (1.0 / level)}
+    from ..fdst.refine import refine
+    m = refine(sc, level).mesh
+    return {f: getattr(m, f) for f in ("center_n", "center_n_radial", "center_grading", "petal_n_radial",
+                                       "petal_n_circ", "petal_grading", "hinge_grading")}
 
 
 def _shell(sc: Scenario) -> dict:
@@ -116,7 +116,9 @@ def clamped_petal(sc: Scenario | None = None, levels=LEVELS) -> list[Convergence
     for L in levels:
         m = refined_mesh_spec(sc, L)
         mesh = fmesh.paraboloid_petal(g.focal_length, 0.5 * g.center_circumdiameter, g.aperture_radius,
-                                       m["petal_n_radial"], m["petal_n_circ"], 0, m["petal_ratio"])
+                                       m["petal_n_radial"], m["petal_n_circ"], 0, m["petal_grading"],
+                                       edge_fractions=fmesh.hinge_edge_fractions(
+                                           m["petal_n_circ"], g.hinge_fractions, m["hinge_grading"]))
         model = ShellModel(mesh, lam, **_shell(sc))
         model.clamp(mesh.node_sets["hinge_edge"])
         f = model.modes(4)[0]
@@ -136,7 +138,9 @@ def center_on_hub(sc: Scenario | None = None, levels=LEVELS) -> list[Convergence
     for L in levels:
         m = refined_mesh_spec(sc, L)
         mesh = fmesh.paraboloid_octagon_ring(g.focal_length, 0.5 * g.center_circumdiameter, g.hub_radius,
-                                              m["center_n"], m["center_n_radial"], m["center_ratio"])
+                                              m["center_n"], m["center_n_radial"], m["center_grading"],
+                                              fmesh.hinge_edge_fractions(m["center_n"], g.hinge_fractions,
+                                                                         m["hinge_grading"]))
         model = ShellModel(mesh, lam, **_shell(sc))
         model.clamp(mesh.node_sets["hub"])
         f = model.modes(3)[0]
