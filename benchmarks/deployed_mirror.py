@@ -14,37 +14,11 @@ import sys
 import time
 
 import numpy as np
-import scipy.sparse as sp
-import scipy.sparse.linalg as spla
 
+from petalsim.fdst.deployed import deployed_stiffness
 from petalsim.fdst.presets import get_preset
 from petalsim.fdst.refine import refine
-from petalsim.fdst.model import build_model
-from petalsim.fdst.modes import configuration, modes_at_opening
-from petalsim.mbs.modes import linearized_matrices
 from petalsim.verify.convergence import richardson
-
-
-def deployed(sc, count=8):
-    model = build_model(sc.updated({"support": "center-fixed"}))
-    st = modes_at_opening(model, None, count)
-    problem = model.system.compile()
-    q = configuration(model, problem, np.asarray(model.fold_angles, float))
-    for f in problem.latches:
-        f.lock.active = True
-    K, M, G = linearized_matrices(problem, 1e6, q)
-    n, m = K.shape[0], G.shape[0]
-    A = sp.bmat([[K, G.T], [G, None]], format="csc")
-    lu = spla.splu(A)
-    sysm, geo = model.system, model.geometry
-    out = []
-    for body, node in ((model.petals[0], geo.q0_node(0)), (model.center, geo.jq0_node(0))):
-        sl = sysm.coordinate_slice(body)
-        dof = sl.start + 9 * node + 2             # position z of the node (r, r_u, r_v: 9 coordinates)
-        rhs = np.zeros(n + m)
-        rhs[dof] = 1.0
-        out.append(lu.solve(rhs)[dof])
-    return st.frequency, np.array(out), model
 
 
 def main(argv=None):
@@ -67,10 +41,10 @@ def main(argv=None):
     rows = []
     for k in a.levels:
         t0 = time.perf_counter()
-        f, w, model = deployed(refine(sc, k))
-        n_el = sum(e.n_elements for e in model.elements.values()) if hasattr(next(iter(model.elements.values())), "n_elements") else -1
+        d = deployed_stiffness(refine(sc, k))
+        f, w = d.frequency, (d.q0_deflection, d.jq0_deflection)
         rows.append(np.concatenate([f, w]))
-        print(f"level {k}: {time.perf_counter() - t0:.1f} s, f = {np.array2string(f, precision=4)} Hz, "
+        print(f"level {k} ({d.n_elements} elements): {time.perf_counter() - t0:.1f} s, f = {np.array2string(f, precision=4)} Hz, "
               f"Q0 {w[0] * 1e3:.5f} mm/N, JQ0 {w[1] * 1e3:.6f} mm/N", flush=True)
     if len(rows) >= 3:
         names = [f"f{i + 1}" for i in range(len(rows[0]) - 2)] + ["Q0 1 N", "JQ0 1 N"]

@@ -108,6 +108,12 @@ def _load_scenario_for_run(args):
     from .fdst.run import resolve_scenario
 
     sc = _scenario_arg(args)
+    if getattr(args, "refine", None) is not None:
+        from .fdst.refine import refine
+        try:
+            sc = refine(sc, args.refine)
+        except InputError as exc:
+            raise InputError(f"--refine {args.refine}: {str(exc).removeprefix('refine: ')}") from None
     if getattr(args, "fast", False):
         from .fdst.presets import fast
         sc = fast(sc)
@@ -323,6 +329,9 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--tolerance", type=float, metavar="TOL",
                    help="error-controlled steps at the local tolerance TOL (implies --adaptive; "
                         "with --fast, in place of its 2e-6)")
+    r.add_argument("--refine", type=int, metavar="K",
+                   help="the scenario's shell meshes refined K times in every direction, nested "
+                        "(every mesh.* count times K, the gradings kept): the convergence check")
     r.add_argument("--fast", action="store_true",
                    help="every sub-mirror by hybrid coordinates and adaptive steps (the sweep "
                         "setting: faster than real time on all-petals, peak Q0 within 1%% of the ANCF run)")
