@@ -95,3 +95,17 @@ def test_geometry_defaults_match_the_scenario_defaults():
     g = build_geometry(sc)
     d = MirrorGeometry()
     assert (g.center_grading, g.petal_grading, g.hinge_grading) == (d.center_grading, d.petal_grading, d.hinge_grading)
+
+
+def test_cli_refine_option_writes_the_refined_scenario(tmp_path, capsys):
+    """`petalsim run --refine K`: the scenario's meshes refined K times (the same scenario as
+    ``refine``); K out of range is one line naming the option, and nothing is written."""
+    from petalsim.cli import main
+    from petalsim.fdst.scenario import load_scenario
+    path = tmp_path / "r2.toml"
+    assert main(["run", "--preset", "servo", "--refine", "2", "--save-scenario", str(path)]) == 0
+    assert load_scenario(path) == refine(get_preset("servo"), 2)
+    bad = tmp_path / "bad.toml"
+    assert main(["run", "--preset", "servo", "--refine", "0", "--save-scenario", str(bad)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err[-1] == "petalsim: error: --refine 0: must be a whole number in 1..8, got 0" and not bad.exists()

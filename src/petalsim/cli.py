@@ -52,7 +52,9 @@ def _cmd_verify(args) -> int:
     rows = convergence.clamped_petal() + convergence.center_on_hub() + convergence.deployed_modes()
     runs = []
     if args.telescope:
-        print("  (the telescope presets: hours on 2 cores)", flush=True)
+        print("  (the deployed mirror on three nested meshes, then the telescope presets: hours on 2 cores)",
+              flush=True)
+        rows += convergence.deployed_mirror()
         trows, runs = convergence.telescope(progress=lambda msg: print(f"  running {msg}", flush=True))
         rows += trows
     print(convergence.format_table(rows))

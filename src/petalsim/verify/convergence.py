@@ -174,6 +174,22 @@ def deployed_modes(sc: Scenario | None = None, levels=(1, 2), supports=("center-
     return rows
 
 
+def deployed_mirror(sc: Scenario | None = None, levels=LEVELS, count: int = 8) -> list[ConvergenceRow]:
+    """The deployed mirror on its clamped hub, every hinge locked (:func:`petalsim.fdst.deployed.deployed_stiffness`):
+    its ``count`` lowest frequencies [Hz] and the z deflections [m] under 1 N at Q0 and at JQ0, on
+    the nested refinements ``levels`` of the scenario's mesh (:func:`petalsim.fdst.refine.refine`)."""
+    from ..fdst.deployed import deployed_stiffness
+    from ..fdst.refine import refine
+    base = sc or Scenario()
+    vals = []
+    for L in levels:
+        d = deployed_stiffness(refine(base, L), count)
+        vals.append([*d.frequency, d.q0_deflection, d.jq0_deflection])
+    names = [(f"f{i + 1}", "Hz") for i in range(count)] + [("Q0 deflection, 1 N at Q0", "m"),
+                                                            ("JQ0 deflection, 1 N at JQ0", "m")]
+    return _rows("deployed mirror, center-fixed", names, vals, levels)
+
+
 #: telescope cases: (preset, simulated window [s], refinement levels). The elastic hinge's peaks
 #: fall at 0.05-0.07 s (after its release), identical over its first second; the servo's at
 #: 4.3 s (the deceleration of the cycloidal law), and after 6 s everything stays below 3% of
