@@ -66,6 +66,7 @@ _SYMBOLS: dict[str, tuple[float, tuple[int, int, int, int]]] = {
     "Pa": (1.0, _PA), "kPa": (1e3, _PA), "MPa": (MPA, _PA), "GPa": (GPA, _PA),
     "rad": (1.0, _A), "mrad": (1e-3, _A), "urad": (1e-6, _A), "deg": (DEG, _A),
     "arcmin": (DEG / 60.0, _A), "arcsec": (DEG / 3600.0, _A),
+    "Hz": (1.0, (0, 0, -1, 0)),
     "1": (1.0, (0, 0, 0, 0)),
 }
 _DIM_NAMES = {
@@ -73,6 +74,7 @@ _DIM_NAMES = {
     (0, 0, -1, 1): "angular rate", (0, 0, -2, 1): "angular acceleration", _N: "force",
     _PA: "pressure or modulus", (-3, 1, 0, 0): "density", (2, 1, -2, -1): "torsional stiffness",
     (2, 1, -1, -1): "torsional damping", (2, 1, -2, 0): "torque or energy", (1, 0, -1, 0): "velocity",
+    (0, 0, -1, 0): "frequency",
 }
 _NUMBER = r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?"
 _QUANTITY = _re.compile(rf"^\s*({_NUMBER}|[-+]?inf|nan)\s*(.*?)\s*$")

@@ -16,6 +16,7 @@ assumptions behind their defaults are documented in ``docs/model.md``.
 """
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -24,6 +25,7 @@ from ..errors import InputError
 from ..solvers.linalg import LINEAR_SOLVERS
 from ..schema import (NON_NEGATIVE, POSITIVE, Choice, Document, Range, format_schema as _format,
                       load, param, same_rows, schema_fields, show as _show, si as _q)
+from .drive_laws import RISES, DriveLaw, shaper
 from .names import PETALS
 
 __all__ = ["Scenario", "Geometry", "Mass", "Ply", "LaminateSpec", "MeshSpec", "Petal", "Petals",
@@ -252,18 +254,35 @@ class Servo:
     """Servo motor (prescribed hinge angle), for every petal with drive = "servo".
 
     Angles are the hinge angle still to go and times count from the petal's start time. Laws:
-    cycloidal ``theta(t) = theta0 (1 - t/T + sin(2 pi t/T)/(2 pi))``; constant-rate
-    ``theta = max(theta0 - rate t, 0)``; table: monotone cubic (PCHIP) through the points.
+    the rises ``theta(t) = theta0 (1 - s(t/T))`` of :mod:`petalsim.fdst.drive_laws` (cycloidal
+    ``s = tau - sin(2 pi tau)/(2 pi)``, poly345, poly4567), optionally convolved with an input
+    shaper (ZV, ZVD, EI) tuned to a mode; constant-rate ``theta = max(theta0 - rate t, 0)``;
+    table: monotone cubic (PCHIP) through the points.
     """
-    law: str = param("cycloidal", check=Choice(("cycloidal", "constant-rate", "table")),
-                     doc="hinge-angle law")
+    law: str = param("cycloidal", check=Choice(("cycloidal", "poly345", "poly4567", "constant-rate", "table")),
+                     doc="hinge-angle law: a smooth rise (cycloidal; poly345 = 3-4-5 polynomial; poly4567 = 4-5-6-7 polynomial, zero jerk at both ends), constant-rate, or table")
     duration: float = param(85.0 / 15.0, unit="s", check=POSITIVE,
-                            doc="cycloidal law: time T to deploy (zero rate at both ends; default 85/15 s)")
+                            doc="cycloidal, poly345 and poly4567 laws: time T to deploy, the shaper's length included (zero rate at both ends; default 85/15 s)")
+    shaper: str = param("none", check=Choice(("none", "zv", "zvd", "ei")),
+                        doc="input shaper convolved with the rise (Singer & Seering 1990): zv, zvd (robust to a frequency error), ei (extra-insensitive, 5% at the design frequency), or none")
+    shaper_frequency: float = param(4.0, unit="Hz", check=POSITIVE,
+                                    doc="shaper: the frequency of the mode it leaves at rest (e.g. the deployed petal's first mode, petalsim modes --deployed)")
+    shaper_damping: float = param(0.0, unit="1", check=Range(0.0, 1.0, hi_open=True),
+                                  doc="shaper: damping ratio of that mode")
     rate: float = param(_q(15, "deg/s"), unit="deg/s", check=POSITIVE, doc="constant-rate law: hinge rate")
     table: tuple[tuple[float, float], ...] = param((), unit=("s", "deg"),
                                                    doc="table law: [time, hinge angle] rows, times strictly increasing from 0, the first angle equal to the petal's fold angle")
 
     def _check(self, path):
+        if self.shaper != "none":
+            if self.law not in RISES:
+                raise InputError(f"{path}.shaper: shapes a smooth rise ({', '.join(RISES)}), not "
+                                 f"{path}.law = {self.law!r}")
+            length = shaper(self.shaper, self.shaper_frequency, self.shaper_damping).length
+            if not self.duration > length:
+                raise InputError(f"{path}.duration: must exceed the {self.shaper} shaper's length "
+                                 f"{_show(length, 's')} at {path}.shaper_frequency = "
+                                 f"{self.shaper_frequency:g} Hz, got {_show(self.duration, 's')}")
         if self.law != "table":
             return
         if len(self.table) < 2:
@@ -405,11 +424,19 @@ def format_schema(markdown: bool = False) -> str:
     return _format(Scenario, "petalsim scenario schema", markdown)
 
 
+@functools.lru_cache(maxsize=64)
+def drive_law(servo: Servo) -> DriveLaw:
+    """The servo's rise law (a rise, shaped if the servo says so) as a :class:`DriveLaw`."""
+    sh = None if servo.shaper == "none" else shaper(servo.shaper, servo.shaper_frequency, servo.shaper_damping)
+    return DriveLaw(servo.law, float(servo.duration), sh)
+
+
 def servo_breakpoints(servo: Servo, fold_angle: float) -> tuple[float, ...]:
     """Times [s] after the drive starts where :func:`servo_motion` is not smooth: the start,
-    the end of the motion and, for a table, its knots (a PCHIP's second derivative jumps there)."""
-    if servo.law == "cycloidal":
-        return (0.0, float(servo.duration))
+    the end of the motion, a shaped law's shifted starts and ends and, for a table, its knots (a
+    PCHIP's second derivative jumps there)."""
+    if servo.law in RISES:
+        return drive_law(servo).breakpoints()
     if servo.law == "constant-rate":
         return (0.0, float(fold_angle / servo.rate))
     return (0.0,) + tuple(float(t) for t, _ in servo.table)
@@ -421,13 +448,18 @@ def servo_motion(servo: Servo, fold_angle: float, t: float) -> tuple[float, floa
     th0 = fold_angle
     if t <= 0.0:
         return th0, 0.0, 0.0
-    if servo.law == "cycloidal":
+    if servo.law == "cycloidal" and servo.shaper == "none":
         T = servo.duration
         if t >= T:
             return 0.0, 0.0, 0.0
         s = 2.0 * math.pi * t / T
         return (th0 * (1.0 - t / T + math.sin(s) / (2.0 * math.pi)),
                 -th0 / T * (1.0 - math.cos(s)), -th0 / T ** 2 * 2.0 * math.pi * math.sin(s))
+    if servo.law in RISES:
+        if t >= servo.duration:
+            return 0.0, 0.0, 0.0
+        s, v, a = drive_law(servo)(t)
+        return th0 * (1.0 - s), -th0 * v, -th0 * a
     if servo.law == "constant-rate":
         if t >= th0 / servo.rate:
             return 0.0, 0.0, 0.0
