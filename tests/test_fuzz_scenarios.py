@@ -155,10 +155,13 @@ SPEC = {
     "elastic.free_angle_offset": F("float", "deg", 0.0, lo=0.0, hi=180.0, hi_open=True),
     "elastic.latch": F("bool", default=True),
     "elastic.release_time": F("float", "ms", 5.0, lo=0.0, hi=1000.0),
-    "servo.law": F("choice", default="cycloidal", choices=("cycloidal", "constant-rate", "table")),
+    "servo.law": F("choice", default="cycloidal", choices=("cycloidal", "poly345", "poly4567", "constant-rate", "table")),
     "servo.duration": F("float", "s", 85.0 / 15.0, **POS),
     "servo.rate": F("float", "deg/s", 15.0, **POS),
     "servo.table": F("table", ("s", "deg"), ()),
+    "servo.shaper": F("choice", default="none", choices=("none", "zv", "zvd", "ei")),
+    "servo.shaper_frequency": F("float", "Hz", 4.0, **POS),
+    "servo.shaper_damping": F("float", "1", 0.0, lo=0.0, hi=1.0, hi_open=True),
     "simulation.t_end": F("float", "s", 10.0, **POS),
     "simulation.dt": F("float", "s", 1e-3, **POS),
     "simulation.rho_inf": F("float", "1", 0.8, lo=0.0, hi=1.0),
@@ -430,7 +433,7 @@ def valid_scenario(draw):
         put("servo.duration", *quantity(pk, "s", 1e-2, 100.0, log=True))
     if maybe():
         put("servo.rate", *quantity(pk, "deg/s", 0.1 * DEG, 1000 * DEG, log=True))
-    law = pk.choice(["cycloidal", "constant-rate", "table", None])
+    law = pk.choice(["cycloidal", "poly345", "poly4567", "constant-rate", "table", None])
     if law is not None:
         put("servo.law", law)
     if law == "table":
