@@ -73,6 +73,7 @@ UNITS = {
     "N mm s/deg": (1e-3 / DEG, "damping"), "N m s/rad": (1.0, "damping"),
     "deg/s": (DEG, "rate"), "rad/s": (1.0, "rate"),
     "N m": (1.0, "torque"), "N": (1.0, "force"), "m/s": (1.0, "velocity"),
+    "Hz": (1.0, "frequency"), "1/s": (1.0, "frequency"),
 }
 
 
