@@ -7,7 +7,7 @@ RMS and the peak of A1's Q0 deformation; one JSON line per duration, also append
 (docs/model.md, Residual vibration): its sensitivity to T is its sensitivity to the frequencies.
 
     python benchmarks/residual_vs_duration.py [--preset servo] [--refine 1] [--dt 0.002] \
-        --durations 5.55 5.6083 5.6667 5.725 5.7833
+        [--law cycloidal] [--shaper zvd --shaper-frequency 4.3] --durations 5.55 5.6083 5.6667
 """
 from __future__ import annotations
 
@@ -49,12 +49,17 @@ def main(argv=None):
     ap.add_argument("--refine", type=int, default=1)
     ap.add_argument("--dt", type=float, default=0.002)
     ap.add_argument("--durations", type=float, nargs="+", default=[5.55, 5.6083, 5.6667, 5.725, 5.7833])
+    ap.add_argument("--law", default="cycloidal", help="servo.law")
+    ap.add_argument("--shaper", default="none", help="servo.shaper")
+    ap.add_argument("--shaper-frequency", type=float, default=4.0, help="servo.shaper_frequency [Hz]")
     a = ap.parse_args(argv)
+    servo = {"law": a.law, "shaper": a.shaper, "shaper_frequency": a.shaper_frequency}
     base = refine(get_preset(a.preset).updated({"simulation": {"dt": a.dt}, "optics": {"enabled": False},
-                                                 "output": {"vtu_every": 0, "plots": False}}), a.refine)
+                                                 "output": {"vtu_every": 0, "plots": False},
+                                                 "servo": servo}), a.refine)
     for T in a.durations:
         sc = base.updated({"servo": {"duration": T}, "simulation": {"t_end": T + 1.5}})
-        row = dict(residual(sc, T + 0.5, T + 1.5), T=T, level=a.refine, preset=a.preset, dt=a.dt)
+        row = dict(residual(sc, T + 0.5, T + 1.5), T=T, level=a.refine, preset=a.preset, dt=a.dt, **servo)
         print(json.dumps(row), flush=True)
         with RESULTS.open("a") as fh:
             fh.write(json.dumps(row) + "\n")

@@ -265,15 +265,15 @@ class Servo:
                      doc="hinge-angle law: a smooth rise (cycloidal; poly345 = 3-4-5 polynomial; poly4567 = 4-5-6-7 polynomial, zero jerk at both ends), constant-rate, or table")
     duration: float = param(85.0 / 15.0, unit="s", check=POSITIVE,
                             doc="cycloidal, poly345 and poly4567 laws: time T to deploy, the shaper's length included (zero rate at both ends; default 85/15 s)")
+    rate: float = param(_q(15, "deg/s"), unit="deg/s", check=POSITIVE, doc="constant-rate law: hinge rate")
+    table: tuple[tuple[float, float], ...] = param((), unit=("s", "deg"),
+                                                   doc="table law: [time, hinge angle] rows, times strictly increasing from 0, the first angle equal to the petal's fold angle")
     shaper: str = param("none", check=Choice(("none", "zv", "zvd", "ei")),
                         doc="input shaper convolved with the rise (Singer & Seering 1990): zv, zvd (robust to a frequency error), ei (extra-insensitive, 5% at the design frequency), or none")
     shaper_frequency: float = param(4.0, unit="Hz", check=POSITIVE,
                                     doc="shaper: the frequency of the mode it leaves at rest (e.g. the deployed petal's first mode, petalsim modes --deployed)")
     shaper_damping: float = param(0.0, unit="1", check=Range(0.0, 1.0, hi_open=True),
                                   doc="shaper: damping ratio of that mode")
-    rate: float = param(_q(15, "deg/s"), unit="deg/s", check=POSITIVE, doc="constant-rate law: hinge rate")
-    table: tuple[tuple[float, float], ...] = param((), unit=("s", "deg"),
-                                                   doc="table law: [time, hinge angle] rows, times strictly increasing from 0, the first angle equal to the petal's fold angle")
 
     def _check(self, path):
         if self.shaper != "none":
