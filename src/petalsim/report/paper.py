@@ -27,13 +27,13 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
-import numpy as np
 
-from .. import __version__
+from .._version import __version__
 from ..errors import InputError
-from ..fdst import estimates
+from ..io.folders import check_output_folder
 from ..fdst.methods import METHODS
 from ..fdst.presets import get_preset
+from ..fdst.summary import format_summary
 from .document import Document
 
 __all__ = ["paper", "RUNS", "QUICK"]
@@ -74,16 +74,6 @@ def scenario_of(run: PaperRun, quick: bool):
     if quick:
         over = {**over, "mesh": QUICK["mesh"], "simulation": {"t_end": min(QUICK["t_end"], sc.simulation.t_end)}}
     return sc.updated(over)
-
-
-def _check_out(out: Path, force: bool) -> None:
-    if out.exists() and not out.is_dir():
-        raise InputError(f"--out: {out} exists and is not a directory")
-    if not out.exists() and not out.parent.is_dir():
-        raise InputError(f"--out: the parent directory of {out} does not exist")
-    if out.is_dir() and any(out.iterdir()) and not (out / "runs").is_dir() and not force:
-        raise InputError(f"--out: {out} is not empty and holds no earlier report; choose another "
-                         "folder or add --force")
 
 
 def _reusable(folder: Path, sc) -> bool:
@@ -132,7 +122,8 @@ def run_all(out: Path, quick: bool, force: bool, progress=None) -> tuple[dict, l
         rec = dict(key=r.key, preset=r.preset, figures=r.figures, name=sc.name, status=str(a.get("status")),
                    stop_reason=str(a.get("stop_reason", "")), steps=int(a.get("n_steps", 0)),
                    newton=int(a.get("n_newton", 0)), wall_s=float(a.get("wall_time", math.nan)),
-                   reused=reused, t_end=sc.simulation.t_end, dt=sc.simulation.dt, scenario=sc.to_toml())
+                   reused=reused, t_end=sc.simulation.t_end, dt=sc.simulation.dt, scenario=sc.to_toml(),
+                   summary=format_summary(ds)[1:])
         records.append(rec)
         _say(progress, f"  {r.key}: {rec['status']}, {rec['steps']} steps, {rec['wall_s']:.0f} s wall"
              + (" (earlier)" if reused else f" ({time.perf_counter() - t0:.0f} s now)"))
@@ -145,7 +136,7 @@ def convergence_study(quick: bool, progress=None) -> tuple[list, float]:
     telescope's frequencies; on the quick mesh at two levels when ``quick``) and the step-size
     rows of :data:`STEP_CHECKS`; ``(rows, wall seconds)``."""
     from ..fdst.scenario import Scenario
-    from ..verify import convergence as cv
+    from ..fdst import convergence as cv
     t0 = time.perf_counter()
     base = Scenario().updated({"mesh": QUICK["mesh"]}) if quick else Scenario()
     levels = (1, 2) if quick else (1, 2, 4)
@@ -174,7 +165,7 @@ def paper(out, *, quick: bool = False, force: bool = False, progress=None) -> di
     from .figures import FIGURES
     from .statements import compare, estimates_table
     out = Path(out)
-    _check_out(out, force)
+    check_output_folder(out, force=force, field="--out", resumable="runs", hint="add --force")
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
     _say(progress, f"petalsim paper{' --quick' if quick else ''}: {len(RUNS)} runs -> {out}/")
@@ -213,7 +204,7 @@ def _fmt_s(s: float) -> str:
 
 
 def _document(quick, records, statements, est, rows, figures, wall, t_runs, t_conv) -> Document:
-    from ..verify.convergence import MESH_HEADER, STEP_HEADER, table_cells
+    from ..fdst.convergence import MESH_HEADER, STEP_HEADER, table_cells
     from .statements import HEADER
     doc = Document("petalsim: the flower-like deployable space telescope of You, Liang, Yu & Wen (2021), reproduced")
     stamp = time.strftime("%Y-%m-%d %H:%M", time.localtime())
@@ -258,5 +249,6 @@ def _document(quick, records, statements, est, rows, figures, wall, t_runs, t_co
                 _fmt_s(r["wall_s"]) + (" (earlier run, reused)" if r["reused"] else "")] for r in records],
               id="runs")
     for r in records:
+        doc.code("\n".join(r["summary"]), f"summary of {r['key']} (as petalsim run prints it)")
         doc.code(r["scenario"], f"scenario of {r['key']}")
     return doc

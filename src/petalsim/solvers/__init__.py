@@ -11,18 +11,34 @@ Workflow::
                     newton=NewtonOptions(tol=1e-10))
     rec.status, rec.time, rec.q                  # free fall: z(0.5 s) = -1.226 m
 
-``problem`` implements :class:`~petalsim.solvers.record.Problem` (residuals, iteration matrix,
-constraint rates; :meth:`petalsim.mbs.System.compile` builds one). The integrator
+``problem`` is a :class:`~petalsim.solvers.problem.Problem` (residuals, iteration matrix,
+constraint rates, optional hooks; :meth:`petalsim.mbs.System.compile` builds one). The integrator
 knows nothing about bodies: it owns the step formula (index-3 generalized-alpha with
 Bottasso-scaled constraints), the modified Newton iteration with LU reuse, and step cuts.
 """
 from __future__ import annotations
 
-from .generalized_alpha import Integrator, integrate
-from .options import GeneralizedAlpha, NewtonOptions, StepControl, check_run_arguments
-from .record import IntegrationRecord, Problem, State, StepInfo
-from .linalg import Factorization, SingularMatrixError
-from .status import Status
+import importlib
 
-__all__ = ["GeneralizedAlpha", "IntegrationRecord", "Integrator", "NewtonOptions", "Problem", "StepInfo",
-           "State", "StepControl", "integrate", "check_run_arguments", "Factorization", "SingularMatrixError", "Status"]
+#: public name -> the submodule that defines it (loaded on first use, PEP 562, so that importing
+#: one submodule, e.g. ``options`` for the linear solvers' names, does not compile the integrator)
+_PUBLIC = {
+    "Integrator": "generalized_alpha", "integrate": "generalized_alpha",
+    "NewtonOptions": "options", "StepControl": "options", "check_run_arguments": "options",
+    "GeneralizedAlpha": "scheme", "Problem": "problem",
+    "IntegrationRecord": "record", "State": "record", "StepInfo": "record",
+    "Factorization": "superlu", "SingularMatrixError": "factor_check",
+    "Status": "status",
+}
+
+__all__ = list(_PUBLIC)
+
+
+def __getattr__(name):
+    if name not in _PUBLIC:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    return getattr(importlib.import_module(f".{_PUBLIC[name]}", __name__), name)
+
+
+def __dir__():
+    return sorted(set(globals()) | set(_PUBLIC))

@@ -29,9 +29,9 @@ import time
 from dataclasses import asdict, dataclass
 
 
-from ..fdst import mesh as fmesh
+from . import mesh as fmesh
 from ..laminate import Laminate
-from ..fdst.scenario import Scenario
+from .scenario import Scenario
 from ..shell_model import ShellModel
 
 LEVELS = (1, 2, 4)
@@ -91,21 +91,31 @@ def _rows(study: str, names: list[tuple[str, str]], values: list[list[float]], l
 
 
 def _laminate(sc: Scenario) -> Laminate:
-    from ..fdst.model import build_laminate
+    from .model import build_laminate
     return build_laminate(sc)
 
 
 def refined_mesh_spec(sc: Scenario, level: int) -> dict:
     """The scenario's mesh refined ``level`` times in every direction (nested, see module doc)."""
-    from ..fdst.refine import refine
+    from .refine import refine
     m = refine(sc, level).mesh
     return {f: getattr(m, f) for f in ("center_n", "center_n_radial", "center_grading", "petal_n_radial",
                                        "petal_n_circ", "petal_grading", "hinge_grading")}
 
 
 def _shell(sc: Scenario) -> dict:
-    from ..fdst.model import shell_options
+    from .model import shell_options
     return shell_options(sc)
+
+
+def _clamped_frequencies_and_deflection(sc, mesh, lam, clamped, n_modes, loaded):
+    """The lowest ``n_modes`` frequencies [Hz] of ``mesh`` clamped at the nodes ``clamped`` and
+    the z deflection [m] of the nodes ``loaded`` under 1 N along z there."""
+    model = ShellModel(mesh, lam, **_shell(sc))
+    model.clamp(clamped)
+    f = model.modes(n_modes)[0]
+    model.add_force(loaded, (0.0, 0.0, 1.0))
+    return f, model.displacement(model.solve_linear(), loaded)[0, 2]
 
 
 def clamped_petal(sc: Scenario | None = None, levels=LEVELS) -> list[ConvergenceRow]:
@@ -119,12 +129,8 @@ def clamped_petal(sc: Scenario | None = None, levels=LEVELS) -> list[Convergence
                                        m["petal_n_radial"], m["petal_n_circ"], 0, m["petal_grading"],
                                        edge_fractions=fmesh.hinge_edge_fractions(
                                            m["petal_n_circ"], g.hinge_fractions, m["hinge_grading"]))
-        model = ShellModel(mesh, lam, **_shell(sc))
-        model.clamp(mesh.node_sets["hinge_edge"])
-        f = model.modes(4)[0]
-        q0 = mesh.node_sets["rim_mid"]
-        model.add_force(q0, (0.0, 0.0, 1.0))
-        w = model.displacement(model.solve_linear(), q0)[0, 2]
+        f, w = _clamped_frequencies_and_deflection(sc, mesh, lam, mesh.node_sets["hinge_edge"], 4,
+                                                   mesh.node_sets["rim_mid"])
         vals.append([*f, w])
     names = [(f"f{i + 1}", "Hz") for i in range(4)] + [("Q0 deflection, 1 N", "m")]
     return _rows("clamped petal", names, vals, levels)
@@ -141,12 +147,8 @@ def center_on_hub(sc: Scenario | None = None, levels=LEVELS) -> list[Convergence
                                               m["center_n"], m["center_n_radial"], m["center_grading"],
                                               fmesh.hinge_edge_fractions(m["center_n"], g.hinge_fractions,
                                                                          m["hinge_grading"]))
-        model = ShellModel(mesh, lam, **_shell(sc))
-        model.clamp(mesh.node_sets["hub"])
-        f = model.modes(3)[0]
         j = int(mesh.node_sets["edge0"][m["center_n"] // 2])
-        model.add_force([j], (0.0, 0.0, 1.0))
-        w = model.displacement(model.solve_linear(), [j])[0, 2]
+        f, w = _clamped_frequencies_and_deflection(sc, mesh, lam, mesh.node_sets["hub"], 3, [j])
         vals.append([w, *f])
     names = [("JQ0 deflection, 1 N", "m")] + [(f"f{i + 1}", "Hz") for i in range(3)]
     return _rows("center on hub", names, vals, levels)
@@ -157,8 +159,8 @@ def deployed_modes(sc: Scenario | None = None, levels=(1, 2), supports=("center-
     """The deployed telescope (every petal deployed, hinges locked, the stress-free mirror at rest):
     its lowest ``n_elastic`` elastic frequencies [Hz] for each support (free-floating: after the
     six rigid-body modes). Four times finer (9216 elements) takes minutes and is not the default."""
-    from ..fdst.model import build_model
-    from ..fdst.modes import modes_at_opening
+    from .model import build_model
+    from .modes import modes_at_opening
     base = sc or Scenario()
     rows = []
     for support in supports:
@@ -178,8 +180,8 @@ def deployed_mirror(sc: Scenario | None = None, levels=LEVELS, count: int = 8) -
     """The deployed mirror on its clamped hub, every hinge locked (:func:`petalsim.fdst.deployed.deployed_stiffness`):
     its ``count`` lowest frequencies [Hz] and the z deflections [m] under 1 N at Q0 and at JQ0, on
     the nested refinements ``levels`` of the scenario's mesh (:func:`petalsim.fdst.refine.refine`)."""
-    from ..fdst.deployed import deployed_stiffness
-    from ..fdst.refine import refine
+    from .deployed import deployed_stiffness
+    from .refine import refine
     base = sc or Scenario()
     vals = []
     for L in levels:
@@ -193,15 +195,15 @@ def deployed_mirror(sc: Scenario | None = None, levels=LEVELS, count: int = 8) -
 #: telescope cases: (preset, simulated window [s], refinement levels). The elastic hinge's peaks
 #: fall at 0.05-0.07 s (after its release), identical over its first second; the servo's at
 #: 4.3 s (the deceleration of the cycloidal law), and after 6 s everything stays below 3% of
-#: them (measured on the default mesh over the preset's 10 s). Four times finer is 16 times the
-#: elements: the servo's 6 s at that level would take a day on 2 cores and is not run.
+#: them (on the default mesh over the preset's 10 s). Four times finer is 16 times the elements
+#: and the servo's 6 s at that level is not run: its cost grows beyond a CI run.
 TELESCOPE_CASES = (("elastic-hinge", 0.15, (1, 2, 4)), ("servo", 6.0, (1, 2)))
 
 
 def telescope_peaks(sc: Scenario) -> dict:
     """Run ``sc`` (no files) and return the peak |Q0|, |JQ0| of A1 and peak surface RMS of A1
     and C [m], the run's status and its wall time [s]."""
-    from ..fdst.run import run_scenario
+    from .stream import run_scenario
     peaks = {"q0": 0.0, "jq0": 0.0, "rms_A1": 0.0, "rms_C": 0.0}
 
     def on_output(frame):
@@ -222,7 +224,7 @@ PEAKS = (("q0", "peak |Q0| deformation, A1"), ("jq0", "peak |JQ0| deformation, A
 
 
 def _scenario(name: str, t_end: float, level: int, dt_factor: float = 1.0) -> Scenario:
-    from ..fdst.presets import get_preset
+    from .presets import get_preset
     base = get_preset(name)
     return base.updated({"mesh": refined_mesh_spec(base, level),
                          "simulation": {"t_end": t_end, "dt": base.simulation.dt * dt_factor},
