@@ -512,8 +512,8 @@ def test_octagon_ring_conforms_to_hub_and_octagon(n, n_radial, ratio):
 
 
 def test_graded_lines_nest_under_refinement():
-    t = M.graded(3, 1.69)
-    t2 = M.graded(6, 1.3)
-    np.testing.assert_allclose(t2[::2], t, atol=1e-15)
+    t = M.graded(3, 1.69 ** 3)
+    t2 = M.graded(6, 1.69 ** 3)
+    assert np.array_equal(t2[::2], t)
     np.testing.assert_allclose(np.diff(t)[1:] / np.diff(t)[:-1], 1.69, rtol=1e-12)
     np.testing.assert_allclose(M.graded(4, 1.0), [0, 0.25, 0.5, 0.75, 1.0])
