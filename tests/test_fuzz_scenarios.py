@@ -73,6 +73,7 @@ UNITS = {
     "N mm s/deg": (1e-3 / DEG, "damping"), "N m s/rad": (1.0, "damping"),
     "deg/s": (DEG, "rate"), "rad/s": (1.0, "rate"),
     "N m": (1.0, "torque"), "N": (1.0, "force"), "m/s": (1.0, "velocity"),
+    "Hz": (1.0, "frequency"), "1/s": (1.0, "frequency"),
 }
 
 
@@ -137,10 +138,11 @@ SPEC = {
     "laminate.structural_damping": F("float", "s", 1e-4, **NONNEG),
     "mesh.center_n": F("int", None, 4, lo=2),
     "mesh.center_n_radial": F("int", None, 6, lo=1),
-    "mesh.center_ratio": F("float", "1", 1.3, lo=1.0, hi=4.0),
+    "mesh.center_grading": F("float", "1", 1.3 ** 6, lo=1.0, hi=20.0),
     "mesh.petal_n_radial": F("int", None, 6, lo=1),
     "mesh.petal_n_circ": F("int", None, 8, lo=2),
-    "mesh.petal_ratio": F("float", "1", 1.3, lo=1.0, hi=4.0),
+    "mesh.petal_grading": F("float", "1", 1.3 ** 6, lo=1.0, hi=20.0),
+    "mesh.hinge_grading": F("float", "1", 1.0, lo=1.0, hi=20.0),
     "mesh.quadrature": F("int", None, 3, lo=3, hi=8),
     "mesh.membrane": F("choice", default="assumed", choices=("assumed", "compatible")),
     "mesh.membrane_stabilization": F("float", "1", 0.1, lo=0.0, hi=1.0, lo_open=True),
@@ -154,10 +156,13 @@ SPEC = {
     "elastic.free_angle_offset": F("float", "deg", 0.0, lo=0.0, hi=180.0, hi_open=True),
     "elastic.latch": F("bool", default=True),
     "elastic.release_time": F("float", "ms", 5.0, lo=0.0, hi=1000.0),
-    "servo.law": F("choice", default="cycloidal", choices=("cycloidal", "constant-rate", "table")),
+    "servo.law": F("choice", default="cycloidal", choices=("cycloidal", "poly345", "poly4567", "constant-rate", "table")),
     "servo.duration": F("float", "s", 85.0 / 15.0, **POS),
     "servo.rate": F("float", "deg/s", 15.0, **POS),
     "servo.table": F("table", ("s", "deg"), ()),
+    "servo.shaper": F("choice", default="none", choices=("none", "zv", "zvd", "ei")),
+    "servo.shaper_frequency": F("float", "Hz", 4.0, **POS),
+    "servo.shaper_damping": F("float", "1", 0.0, lo=0.0, hi=1.0, hi_open=True),
     "simulation.t_end": F("float", "s", 10.0, **POS),
     "simulation.dt": F("float", "s", 1e-3, **POS),
     "simulation.rho_inf": F("float", "1", 0.8, lo=0.0, hi=1.0),
@@ -392,9 +397,9 @@ def valid_scenario(draw):
     put("mesh.petal_n_circ", pk.choice((4, 8)))
     put("mesh.center_n_radial", pk.integer(1, 2))
     put("mesh.petal_n_radial", pk.integer(1, 2))
-    for key in ("center_ratio", "petal_ratio"):
+    for key in ("center_grading", "petal_grading", "hinge_grading"):
         if maybe():
-            put(f"mesh.{key}", *quantity(pk, "1", 1.0, 4.0, edges=(1.0, 4.0)))
+            put(f"mesh.{key}", *quantity(pk, "1", 1.0, 20.0, edges=(1.0, 20.0)))
     if maybe():
         put("mesh.quadrature", pk.integer(3, 8))
     if maybe():
@@ -429,7 +434,7 @@ def valid_scenario(draw):
         put("servo.duration", *quantity(pk, "s", 1e-2, 100.0, log=True))
     if maybe():
         put("servo.rate", *quantity(pk, "deg/s", 0.1 * DEG, 1000 * DEG, log=True))
-    law = pk.choice(["cycloidal", "constant-rate", "table", None])
+    law = pk.choice(["cycloidal", "poly345", "poly4567", "constant-rate", "table", None])
     if law is not None:
         put("servo.law", law)
     if law == "table":

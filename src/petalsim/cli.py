@@ -53,7 +53,9 @@ def _cmd_verify(args) -> int:
     rows = convergence.clamped_petal() + convergence.center_on_hub() + convergence.deployed_modes()
     runs = []
     if args.telescope:
-        print("  (the telescope presets: hours on 2 cores)", flush=True)
+        print("  (the deployed mirror on three nested meshes, then the telescope presets: hours on 2 cores)",
+              flush=True)
+        rows += convergence.deployed_mirror()
         trows, runs = convergence.telescope(progress=lambda msg: print(f"  running {msg}", flush=True))
         rows += trows
     print(convergence.format_table(rows))
@@ -109,6 +111,12 @@ def _load_scenario_for_run(args):
     from .fdst.inputs import resolve_scenario
 
     sc = _scenario_arg(args)
+    if getattr(args, "refine", None) is not None:
+        from .fdst.refine import refine
+        try:
+            sc = refine(sc, args.refine)
+        except InputError as exc:
+            raise InputError(f"--refine {args.refine}: {str(exc).removeprefix('refine: ')}") from None
     if getattr(args, "fast", False):
         from .fdst.presets import fast
         sc = fast(sc)
@@ -329,6 +337,9 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--tolerance", type=float, metavar="TOL",
                    help="error-controlled steps at the local tolerance TOL (implies --adaptive; "
                         "with --fast, in place of its 2e-6)")
+    r.add_argument("--refine", type=int, metavar="K",
+                   help="the scenario's shell meshes refined K times in every direction, nested "
+                        "(every mesh.* count times K, the gradings kept): the convergence check")
     r.add_argument("--fast", action="store_true",
                    help="every sub-mirror by hybrid coordinates and adaptive steps (the sweep "
                         "setting: faster than real time on all-petals, peak Q0 within 1%% of the ANCF run)")

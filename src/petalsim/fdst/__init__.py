@@ -17,6 +17,7 @@ _LAZY = {  # name -> submodule that defines it
     "run_scenario": "stream", "RunSummary": "stream", "Frame": "stream",
     "summarize": "summary", "format_summary": "summary",
     "VARIABLES": "metrics", "MirrorGeometry": "geometry", "modes": "modes", "ModalAnalysis": "modes",
+    "refine": "refine",
 }
 
 
