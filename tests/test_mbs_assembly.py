@@ -66,8 +66,8 @@ def _system():
 
 def test_batched_constraints_and_residual_match_the_direct_evaluation():
     model = _system()[0].compile()
-    assert model._att is not None and model._rev is not None and len(model._ang) == 1
-    assert model._shell_group is not None
+    assert model.batch.attachments is not None and model.batch.revolutes is not None and len(model.batch.angles) == 1
+    assert model.shell_group is not None
     rng = np.random.default_rng(7)
     n, m = model.n, model.m
     q = model.q0 + 1e-3 * rng.standard_normal(n)
@@ -85,20 +85,20 @@ def test_batched_constraints_and_residual_match_the_direct_evaluation():
         fd = el.damping_force(q[sh.sl], v[sh.sl], sh.beta)
         r0[sh.sl] += sh.M @ a[sh.sl] + f - sh.fg + fd
     phi0 = np.zeros(m)
-    for c in model.constraints:
+    for c, rows in zip(model.constraints, model.rows.of):
         val, jd, _ = c.evaluate(q[c.gdofs], t)
-        phi0[c.rows] = val
-        np.add.at(r0, c.gcols, jd * lam[c.grows])
+        phi0[rows.rows] = val
+        np.add.at(r0, rows.gcols, jd * lam[rows.grows])
     assert np.abs(phi - phi0).max() < 1e-14
     assert np.abs(r - r0).max() < 1e-9 * np.abs(r0).max()
     # the residual's fused shell pass is the stacked kernel's M a + f - f_g to the bit
-    grp = model._shell_group
+    grp = model.shell_group
     fused, stacked = np.zeros(n), np.zeros(n)
     grp.add_residual(q, v, a, fused)
     stacked[grp.idx] += grp.residual_part(q, v, a)
     assert np.array_equal(fused, stacked) and np.abs(stacked).max() > 0
     # the stacked strain energies: each shell's, by the NumPy reference path
-    U = model._shell_group.strain_energies(q)
+    U = model.shell_group.strain_energies(q)
     U0 = [sh.body.element.strain_energy(q[sh.sl], backend="reference") for sh in model.shells]
     assert min(U0) > 0 and np.allclose(U, U0, rtol=1e-12, atol=0)
     assert np.array_equal(model.constraint_residual(t, q), phi)
@@ -123,7 +123,7 @@ def test_framed_joint_acceleration_output_equals_the_jet_hessian():
     term by a central difference along v) against the Jet path's exact Hessian: 1e-8 at random
     states of two free rigid bodies."""
     import petalsim as ps
-    from petalsim.mbs.assembly import _framed_angle_rates
+    from petalsim.mbs.diagnostics import framed_angle_rates
     s = ps.System(gravity=None)
     a = s.add_rigid_body(3.0, np.diag([0.2, 0.3, 0.4]), (0.0, 0.0, 0.0))
     b = s.add_rigid_body(1.0, np.diag([0.1, 0.1, 0.05]), (0.5, 0.0, 0.0))
@@ -137,7 +137,7 @@ def test_framed_joint_acceleration_output_equals_the_jet_hessian():
         v, acc = rng.normal(size=len(x)), rng.normal(size=len(x))
         th = j.angle(x, True)
         ref = th.jac[0] @ acc + v @ th.hess_or_zero()[0] @ v
-        ang, rate, got = _framed_angle_rates(j, x, v, acc)
+        ang, rate, got = framed_angle_rates(j, x, v, acc)
         assert got == pytest.approx(ref, rel=1e-8, abs=1e-12)
         assert rate == pytest.approx(th.jac[0] @ v, rel=1e-12) and ang == pytest.approx(th.val[0], abs=1e-14)
 
@@ -146,7 +146,7 @@ def test_batched_joint_outputs_equal_the_per_joint_ones():
     """Two framed revolutes in one RevoluteBatch: the output's batched angles, rates and
     accelerations equal the per-joint path (closed-form gradients + Jet-free curvature) to 1e-8."""
     import petalsim as ps
-    from petalsim.mbs.assembly import _batch_angle_rates, _framed_angle_rates
+    from petalsim.mbs.diagnostics import batch_angle_rates, framed_angle_rates
     s = ps.System(gravity=None)
     a = s.add_rigid_body(3.0, np.diag([0.2, 0.3, 0.4]), (0.0, 0.0, 0.0))
     b = s.add_rigid_body(1.0, np.diag([0.1, 0.1, 0.05]), (0.5, 0.0, 0.0))
@@ -154,12 +154,12 @@ def test_batched_joint_outputs_equal_the_per_joint_ones():
     s.add_revolute(a, b, point=(0.25, 0.0, 0.0), axis=(0.0, 0.3, 1.0))
     s.add_revolute(a, c, point=(0.0, 0.25, 0.0), axis=(1.0, 0.0, 0.2))
     p = s.compile()
-    assert p._rev is not None and len(p._rev.joints) == 2
+    assert p.batch.revolutes is not None and len(p.batch.revolutes.joints) == 2
     rng = np.random.default_rng(5)
     q = p.q0 + 0.05 * rng.normal(size=p.n)
     v, acc = rng.normal(size=p.n), rng.normal(size=p.n)
-    got = _batch_angle_rates(p._rev, q, v, acc)
+    got = batch_angle_rates(p.batch.revolutes, q, v, acc)
     for j in p.joints:
         g = j.gdofs
-        want = _framed_angle_rates(j, q[g], v[g], acc[g])
+        want = framed_angle_rates(j, q[g], v[g], acc[g])
         assert got[id(j)] == pytest.approx(want, rel=1e-8, abs=1e-12)

@@ -121,10 +121,10 @@ def test_joint_fast_path_equals_jet_path_and_quad_terms_are_second_derivatives()
     s, rng = _system_all_kinds()
     m = s.compile()
     q, v, _, lam = _random_state(m, rng, dq=1e-3)
-    for c in m.constraints:
+    for c, rows in zip(m.constraints, m.rows.of):
         x, xd = q[c.gdofs], v[c.gdofs]
         phi1, jac1, _ = c.evaluate(x, 0.3)
-        lc = lam[c.rows]
+        lc = lam[rows.rows]
         phi2, jac2, hess = c.evaluate(x, 0.3, lc)
         assert np.allclose(phi1, phi2, rtol=0, atol=1e-14)
         assert np.allclose(jac1, jac2, rtol=0, atol=1e-12)

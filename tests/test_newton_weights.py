@@ -1,6 +1,6 @@
 """Newton's increment weights: an ANCF shell's nodal slopes are held to the accuracy of its
 positions (scale ``L / l``, ``l`` the chart size of the largest element at the node), not to a
-unit scale (petalsim.mbs.assembly.Assembly._newton_scale)."""
+unit scale (petalsim.mbs.scales.newton_scale)."""
 import numpy as np
 
 import petalsim as ps

@@ -11,7 +11,7 @@ from petalsim.fdst.model import build_model
 
 def test_forces_do_not_depend_on_the_thread_count():
     model = build_model(ps.get_preset("servo")).system.compile()
-    group = model._shell_group
+    group = model.shell_group
     assert group is not None and group.ecoef.shape[0] >= 4 * 64      # enough elements to split
     rng = np.random.default_rng(3)
     q = model.q0 + 1e-4 * rng.standard_normal(model.q0.size)

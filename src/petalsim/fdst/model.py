@@ -43,6 +43,7 @@ class FdstModel:
     forward: np.ndarray                 # (8,) bool
     brackets: list = field(default_factory=list)   # BodyHandles of the petal-side hinge brackets
     elements: dict = field(default_factory=dict)
+    center_brackets: list = field(default_factory=list)   # BodyHandles of the center-side hinge brackets
 
 
 def build_geometry(sc: Scenario) -> MirrorGeometry:
@@ -118,7 +119,7 @@ def build_model(sc: Scenario) -> FdstModel:
         center = system.add_shell(c_el, damping=beta, name="C")
     elements = {"C": c_el}
     petal_lam = build_laminate(sc)
-    petals, joints, brackets = [], [], []
+    petals, joints, brackets, center_brackets = [], [], [], []
     fold = np.zeros(8)
     fwd = np.zeros(8, dtype=bool)
     for k, name in enumerate(PETALS):
@@ -134,11 +135,12 @@ def build_model(sc: Scenario) -> FdstModel:
             c = el.q_ref.reshape(-1, 3) @ R.T
             c[0::3] += t
             body = system.add_shell(el, q0=c.ravel(), damping=beta, name=name)
-        joint, bracket, body = _hinge(system, sc, geo, k, center, body, bool(fwd[k]), fold[k], R, t, name,
-                                      element=el, damping=beta)
+        joint, center_bracket, bracket, body = _hinge(system, sc, geo, k, center, body, bool(fwd[k]), fold[k], R,
+                                                      t, name, element=el, damping=beta)
         petals.append(body)
         joints.append(joint)
         brackets.append(bracket)
+        center_brackets.append(center_bracket)
         _add_drive(system, sc, joint, spec, fold[k])
     if not modal_center:                       # (a modal center is clamped on its frame, the hub)
         if sc.support == "center-fixed":
@@ -147,7 +149,7 @@ def build_model(sc: Scenario) -> FdstModel:
             spacecraft, sat_offset = add_spacecraft()
             system.attach(center, spacecraft, geo.hub_nodes, name="hub_bond")
     return FdstModel(sc, geo, system, center, petals, joints, spacecraft, sat_offset, fold, fwd,
-                     brackets, elements)
+                     brackets, elements, center_brackets)
 
 
 def _modal_center(system: System, sc: Scenario, geo: MirrorGeometry, element, spacecraft, damping):
@@ -179,8 +181,8 @@ def _hinge(system: System, sc: Scenario, geo: MirrorGeometry, k: int, center, pe
     the fold angle deployed), positive about the reversed fold axis, so that the library's joint
     angle, rate and torque are the opening angle, its rate and the drive's opening torque. A
     hybrid-coordinate petal (``petal`` None) is a modal body on the petal-side bracket, clamped
-    on the same nodes. Returns the joint handle, the petal-side bracket (the rigid frame of the
-    petal's root) and the petal's body handle."""
+    on the same nodes. Returns the joint handle, the center-side bracket, the petal-side bracket
+    (the rigid frame of the petal's root) and the petal's body handle."""
     nodes_c, nodes_p = geo.hinge_edge_nodes(k)
     P = geo.hinge_points(k)
     mid = P.mean(axis=0)
@@ -204,7 +206,7 @@ def _hinge(system: System, sc: Scenario, geo: MirrorGeometry, k: int, center, pe
         system.attach(petal, bp, nodes_p, name=f"bond_{name}")
     joint = system.add_revolute(bc, bp, point=P[0], axis=-geo.fold_axis(k, forward), initial_angle=0.0,
                                 name=f"hinge_{name}")
-    return joint, bp, petal
+    return joint, bc, bp, petal
 
 
 def _add_drive(system: System, sc: Scenario, joint, spec, theta0: float) -> None:

@@ -124,9 +124,9 @@ def modes_at_opening(model, opening=None, count: int = 12) -> ModalState:
     problem = model.system.compile()
     q = configuration(model, problem, opening)
     for f in problem.releases:            # a petal out of its folded start is no longer held
-        f.hold.active = bool(abs(f.joint.angle(q[f.gdofs]).val[0] - f.joint.initial_angle) < 1e-9)
+        problem.set_active(f.hold, abs(f.joint.angle(q[f.gdofs]).val[0] - f.joint.initial_angle) < 1e-9)
     for f in problem.latches:
-        f.lock.active = bool(abs(f.joint.angle(q[f.gdofs]).val[0] - f.latch_at) < 1e-9)
+        problem.set_active(f.lock, abs(f.joint.angle(q[f.gdofs]).val[0] - f.latch_at) < 1e-9)
     t = 1e6                               # any spring release ramp is complete
     return ModalAnalysis(model, problem)(t, q, count=count, opening=opening)
 

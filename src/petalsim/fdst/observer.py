@@ -47,8 +47,9 @@ class FdstObserver:
         self.sc_slice = None if model.spacecraft is None else sysm.coordinate_slice(model.spacecraft)
         self.bracket_slices = [sysm.coordinate_slice(h) for h in model.brackets]
         # every hinge bracket (both sides): part of the mirror when its momentum rate is summed
-        self.all_brackets = [(sysm.coordinate_slice(h), sysm.body_mass(h)) for h in sysm.bodies()
-                             if h.name.startswith("bracket_")]
+        # (each hinge's center-side bracket, then its petal-side one: the order they were added)
+        pairs = zip(model.center_brackets, model.brackets)
+        self.all_brackets = [(sysm.coordinate_slice(h), sysm.body_mass(h)) for pair in pairs for h in pair]
         geo = model.geometry
         self.focal_length = geo.focal_length
         self.meshes = submirror_meshes(geo)

@@ -1,7 +1,7 @@
-"""Numba kernel of :meth:`petalsim.mbs.assembly.Assembly.corotations`: the rotations of
+"""Numba kernel of :meth:`petalsim.mbs.corotation.ShellCorotation.corotations`: the rotations of
 :func:`petalsim.mbs.rotation.rigid_fits` (equal weights) for several point sets in one call (the
-per-step co-rotation of old Newton factors; in Python its small SVDs and covariances cost 0.25 ms
-a step on the telescope's nine shells)."""
+per-step co-rotation of old Newton factors: one compiled pass instead of a small SVD and
+covariance per shell in Python)."""
 from __future__ import annotations
 
 import numpy as np

@@ -19,7 +19,7 @@ from functools import cached_property
 import numpy as np
 import scipy.sparse as sp
 
-from ..errors import InputError
+from ..errors import InputError, require_positive
 from ._rigid_numba import rigid_mechanics, rigid_residual
 from .rotation import (_TA16, TG, E_matrix, G_matrix, GT_hat, quaternion_from_matrix, rotation_matrix,
                        skew, cross)
@@ -99,14 +99,8 @@ class RigidBody:
 
     def __init__(self, name, mass, inertia, position, orientation=None, velocity=(0.0, 0.0, 0.0),
                  angular_velocity=(0.0, 0.0, 0.0)):
-        try:
-            m = float(mass)
-        except (TypeError, ValueError):
-            raise InputError(f"mass: expected a number, got {mass!r}") from None
-        if not np.isfinite(m) or m <= 0:
-            raise InputError(f"mass: must be > 0, got {mass!r}")
         self.name = name
-        self.mass = m
+        self.mass = require_positive("mass", mass)
         self.inertia = check_inertia("inertia", inertia)
         self.r0 = _vec3("position", position)
         self.p0 = check_orientation("orientation", orientation)
@@ -164,10 +158,7 @@ class ShellBody:
         self.qd_init = np.zeros(self.n) if qdot0 is None else np.asarray(qdot0, dtype=float).copy()
         if self.qd_init.shape != (self.n,) or not np.all(np.isfinite(self.qd_init)):
             raise InputError(f"qdot0: expected a finite vector of shape ({self.n},)")
-        d = float(damping)
-        if not np.isfinite(d) or d < 0:
-            raise InputError(f"damping: must be >= 0 [s], got {damping!r}")
-        self.damping = d
+        self.damping = require_positive("damping", damping, allow_zero=True)
         M = sp.csr_matrix(element.mass_matrix, dtype=float)
         if M.shape != (self.n, self.n):
             raise InputError(f"element_set.mass_matrix: expected shape ({self.n}, {self.n}), got {M.shape}")

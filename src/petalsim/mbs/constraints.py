@@ -34,11 +34,12 @@ class Constraint:
 
     kind = "constraint"
     can_deactivate = False
+    #: whether the constraint acts at the start of a run (the compiled model's
+    #: :class:`~petalsim.mbs.switching.ConstraintSwitches` then owns the state)
+    initially_active = True
 
     def __init__(self, name: str):
         self.name = name
-        self.active = True
-        self.row0 = 0
 
     m: int
     gdofs: np.ndarray
@@ -240,7 +241,7 @@ class AngleConstraint(DenseConstraint):
         self.m = 1
         self.gdofs = joint.gdofs
         self.length_rows = np.zeros(1, dtype=bool)
-        self.active = active
+        self.initially_active = bool(active)
         self.can_deactivate = can_deactivate
         self._set_dense_pattern()
         joint.angle_used = True

@@ -52,7 +52,8 @@ class TorsionalSpringDamper(ForceElement):
     ``r(t)`` = :func:`release_ramp` of ``t - start_time`` over ``release_time`` (0: the spring acts
     in full from the start). With ``start_time > 0`` a release latch holds the joint at its initial
     angle until then (an :class:`AngleConstraint`, switched off at the first accepted step at or
-    after ``start_time``; the integrator then restarts from a consistent state).
+    after ``start_time`` by :class:`~petalsim.mbs.switching.ConstraintSwitches`; the integrator
+    then restarts from a consistent state).
     Why a release time: a preloaded spring let go at once is a step torque on the bracket it acts
     on, whose inertia about the hinge line (the bracket and the bonded edge of a thin shell) is
     tiny, so the step excites the shell's highest modes at the root; a release mechanism takes a
@@ -101,22 +102,15 @@ class TorsionalSpringDamper(ForceElement):
         return (self.start_time, self.start_time + self.release_time)
 
     def prepare(self):
-        if self.lock is not None:
-            self.lock.active = False
-        if self.hold is not None:
-            self.hold.active = True
         self._side = None
 
     def _share(self, t) -> float:
         """Share of the spring's torque acting at ``t``."""
         return release_ramp(t - self.start_time, self.release_time) if t >= self.start_time else 0.0
 
-    def check_release(self, t) -> bool:
-        """At an accepted state: let the joint go at the start time (True if it just did)."""
-        if self.hold is not None and self.hold.active and t >= self.start_time - 1e-12:
-            self.hold.active = False
-            return True
-        return False
+    def releases_at(self, t) -> bool:
+        """True if a held joint is let go at an accepted state at ``t`` (the start time is reached)."""
+        return self.hold is not None and t >= self.start_time - 1e-12
 
     def evaluate(self, x, xd, t, jac=False):
         th = self.joint.angle(x, jac)
@@ -145,21 +139,19 @@ class TorsionalSpringDamper(ForceElement):
     #: the latch engages when the angle is within this distance of the target [rad]
     LATCH_TOL = 1e-10
 
-    def check_latch(self, x) -> bool:
-        """At an accepted state: engage the lock if the target is reached or was crossed."""
-        if self.lock is None or self.lock.active:
+    def latch_reached(self, x) -> bool:
+        """At an accepted state of an open latch: True if the stop is reached or was crossed
+        since the last accepted state (the side of the stop is remembered for the next)."""
+        if self.lock is None:
             return False
         d = self.joint.angle(x).val[0] - self.latch_at
         prev, self._side = self._side, d
-        if abs(d) <= self.LATCH_TOL or (prev is not None and prev * d < 0):
-            self.lock.active = True
-            return True
-        return False
+        return abs(d) <= self.LATCH_TOL or (prev is not None and prev * d < 0)
 
     def crossing_fraction(self, x):
-        """Fraction of the last step at which the angle crossed the target (linear
+        """Fraction of the last step at which an open latch's angle crossed the stop (linear
         interpolation), or ``None`` if it did not cross or is already within ``LATCH_TOL``."""
-        if self.lock is None or self.lock.active or self._side is None:
+        if self.lock is None or self._side is None:
             return None
         d = self.joint.angle(x).val[0] - self.latch_at
         d0 = self._side

@@ -15,10 +15,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import InputError
-from ..solvers.generalized_alpha import IntegrationRecord
+from ..solvers import IntegrationRecord
 from .handles import BodyHandle, ConstraintHandle, JointHandle
-from .rotation import rotation_matrix
-from .system import SystemLayout
+from .layout import SystemLayout
+from .rotation import E_matrix, rotation_matrix
 
 
 def _from_record(name, doc):
@@ -29,7 +29,7 @@ def _from_record(name, doc):
 class Results:
     """Simulation results (see module docstring): the integrator's
     :class:`~petalsim.solvers.IntegrationRecord` read through the system's
-    :class:`~petalsim.mbs.system.SystemLayout`.
+    :class:`~petalsim.mbs.layout.SystemLayout`.
 
     Attributes (from the record)
     ----------------------------
@@ -44,7 +44,6 @@ class Results:
 
     record: IntegrationRecord
     layout: SystemLayout
-    L: float = 1.0
 
     time = _from_record("time", "output times (T,) [s]")
     q = _from_record("q", "coordinates (T, n)")
@@ -58,8 +57,9 @@ class Results:
     message = _from_record("message", "why the run ended")
 
     @classmethod
-    def from_record(cls, rec: IntegrationRecord, system, model) -> "Results":
-        return cls(rec, system.layout(), model.L)
+    def from_record(cls, rec: IntegrationRecord, model) -> "Results":
+        """The results of a run of ``model`` (an :class:`~petalsim.mbs.assembly.Assembly`)."""
+        return cls(rec, model.layout())
 
     # ------------------------------------------------------------------ status
     @property
@@ -109,7 +109,6 @@ class Results:
 
     def angular_velocity(self, body: BodyHandle) -> np.ndarray:
         """Global angular velocity ``(T, 3)`` [rad/s] of a rigid body."""
-        from .rotation import E_matrix
         p = self.euler_parameters(body)
         _, off, _ = self._body(body)
         return 2.0 * np.einsum("tij,tj->ti", E_matrix(p), self.v[:, off + 3:off + 7])

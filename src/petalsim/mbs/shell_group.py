@@ -6,8 +6,14 @@ from __future__ import annotations
 import numpy as np
 import scipy.sparse as sp
 
+from ..elements._kirchhoff_numba import element_energy_kernel, states_energy_kernel
+from ..elements.kirchhoff import KirchhoffShell, _numba_kernel
 from ..threads import map_chunks
 from ._shell_group_numba import mass_rows, scatter_residual
+
+
+class StackingUnsupported(ValueError):
+    """The shells cannot be stacked into one :class:`ShellGroup` (the message says why)."""
 
 
 class ShellBlock:
@@ -76,22 +82,21 @@ class ShellBlock:
 class ShellGroup:
     """All shells of a model in one compiled kernel call per residual.
 
-    One kernel call per shell costs ~30 us of call overhead; with nine small shells that is a
-    quarter millisecond per residual. The group stacks the elements of all shells (their shape
+    Each kernel call has a fixed overhead, which with many small shells dominates the residual
+    (see benchmarks/README.md). The group stacks the elements of all shells (their shape
     rows, reference data, assumed-strain operators, ABD and damping coefficients) into one element
     set and calls the same kernel once: the same arithmetic, element by element, so the results
     equal the per-shell path to round-off (checked when the model is compiled; the per-shell path
     is kept if they do not, or if an element is not a Numba-backed ``KirchhoffShell``).
     """
 
-    def __init__(self, shells, n):
-        from ..elements.kirchhoff import KirchhoffShell, _numba_kernel
+    def __init__(self, shells):
         self.shells = shells
         els = [sh.body.element for sh in shells]
         if not all(isinstance(el, KirchhoffShell) and el._backend == "numba" for el in els):
-            raise ValueError("not all shells use the compiled KirchhoffShell kernel")
+            raise StackingUnsupported("not all shells use the compiled KirchhoffShell kernel")
         if len({el.S.shape[1] for el in els}) != 1:
-            raise ValueError("shells with different quadrature rules")
+            raise StackingUnsupported("shells with different quadrature rules")
         self.kernel = _numba_kernel()
         self.idx = np.concatenate([sh.body.offset + np.arange(sh.body.n) for sh in shells]).astype(np.int64)
         N = self.idx.size
@@ -126,7 +131,7 @@ class ShellGroup:
         K.sort_indices()
         if not (K.shape == M.shape and np.array_equal(K.indptr, M.indptr)
                 and np.array_equal(K.indices, M.indices) and np.array_equal(K.data, M.data)):
-            raise ValueError("the shells' mass matrix is not Mhat (x) I_3")
+            raise StackingUnsupported("the shells' mass matrix is not Mhat (x) I_3")
         return Mhat
 
     def forces(self, q, v):
@@ -145,9 +150,8 @@ class ShellGroup:
 
     def strain_energies(self, q) -> np.ndarray:
         """Each shell's strain energy [J], ``(n_shells,)``: the stacked elements' energies in
-        chunks on the threads, summed by shell (one compiled call per chunk: one per shell cost
-        ~30 us each, a third of the output path's energies on the telescope)."""
-        from ..elements._kirchhoff_numba import element_energy_kernel
+        chunks on the threads, summed by shell (one compiled call per chunk instead of one per
+        shell)."""
         qc = np.ascontiguousarray(q[self.idx].reshape(-1, 3))
         out = np.empty(self.ecoef.shape[0])
 
@@ -160,8 +164,7 @@ class ShellGroup:
     def strain_energies_of_states(self, Q) -> np.ndarray:
         """:meth:`strain_energies` of each row of ``Q (n_states, n)``, ``(n_states, n_shells)``:
         the states split over the threads (a batch of outputs: one call per thread instead of
-        one per state and thread, whose hand-over cost as much as the second thread saved)."""
-        from ..elements._kirchhoff_numba import states_energy_kernel
+        one per state and thread, so the threads' hand-over is paid once per batch)."""
         Q = np.asarray(Q, dtype=float)
         QC = np.ascontiguousarray(Q[:, self.idx].reshape(Q.shape[0], -1, 3))
         out = np.empty((Q.shape[0], self.ecoef.shape[0]))

@@ -7,17 +7,20 @@ Everything is given in global coordinates of the *initial* configuration [SI]; b
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 
-from ..errors import InputError
+from ..errors import ConvergenceError, InputError, require_finite, require_positive
+from ..solvers import GeneralizedAlpha, check_run_arguments, integrate
+from .assembly import Assembly
 from .bodies import Ground, RigidBody, ShellBody, _vec3
 from .constraints import AngleConstraint, Attachment, FixDofs, FixRigid
+from .ffrf import ModalBody, ModalWeld, frame_pose
 from .forces import BodyTorque, JointTorque, PointForce, TorsionalSpringDamper
 from .handles import BodyHandle, ConstraintHandle, ForceHandle, JointHandle
 from .joints import Revolute
 from .kinematics import RigidSide, ShellSide, shell_nodes_at
+from .layout import SystemLayout, row_starts, switched_constraints, system_layout
+from .results import Results
 
 
 def _callable(name, fn):
@@ -25,28 +28,6 @@ def _callable(name, fn):
         raise InputError(f"{name}: expected a function of time t [s], got {fn!r}")
     return fn
 
-
-def _finite(name, value, minimum=None) -> float:
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise InputError(f"{name}: expected a number, got {value!r}") from None
-    if not np.isfinite(v) or (minimum is not None and v < minimum):
-        rng = f" >= {minimum}" if minimum is not None else ""
-        raise InputError(f"{name}: must be a finite number{rng}, got {value!r}")
-    return v
-
-
-
-@dataclass(frozen=True)
-class SystemLayout:
-    """Index maps of a compiled system, keyed by handle index: ``bodies`` -> (kind, coordinate
-    offset, count), ``joints`` -> position among the joints, ``joint_rows`` and
-    ``constraint_rows`` -> (first multiplier row, count)."""
-    bodies: dict
-    joints: dict
-    joint_rows: dict
-    constraint_rows: dict
 
 class System:
     """A multibody system: bodies, joints, constraints and force elements.
@@ -111,14 +92,13 @@ class System:
         """Handles of every joint, in the order they were added."""
         return tuple(h for h, _ in self._joints)
 
-    def layout(self) -> "SystemLayout":
+    def layout(self) -> SystemLayout:
         """Where each body's coordinates and each joint's and constraint's multiplier rows sit
-        (valid after :meth:`compile`; :meth:`simulate` compiles)."""
-        return SystemLayout(
-            bodies={h.index: (b.kind, b.offset, b.n) for h, b in zip(self._handles, self._bodies)},
-            joints={h.index: i for i, (h, _) in enumerate(self._joints)},
-            joint_rows={h.index: (j.row0, j.m) for h, j in self._joints},
-            constraint_rows={h.index: (c.row0, c.m) for h, c in self._chandles})
+        (the rows in :mod:`petalsim.mbs.layout`'s order, the same as the compiled model's)."""
+        n_rigid = sum(1 for b in self._bodies if b.kind == "rigid")
+        cons = self._constraints + switched_constraints(self._forces)
+        row0 = {id(c): int(r) for c, r in zip(cons, row_starts(cons, n_rigid))}
+        return system_layout(self, lambda c: row0[id(c)])
 
     # ------------------------------------------------------------------ helpers
     def _body(self, handle, name="body"):
@@ -197,7 +177,6 @@ class System:
         static shapes to the basis (``n_modes + 6 len(markers)`` Ritz modes). Returns the handle of the
         modal coordinates ``eta (n_modes,)`` [sqrt(kg) m] (the frame keeps its own handle: joints,
         drives and forces act on it)."""
-        from .ffrf import ModalBody, frame_pose
         fb = self._body(frame, "frame")
         if fb.kind != "rigid":
             raise InputError("frame: expected a rigid body (the reference frame)")
@@ -206,9 +185,7 @@ class System:
         nodes = self._node_list(element_set.mesh, interface, "interface", "the mesh")
         ref = (fb.q0() if frame_reference is None else
                frame_pose(_vec3("frame_reference[0]", frame_reference[0]), frame_reference[1]))
-        d = float(damping)
-        if not np.isfinite(d) or d < 0:
-            raise InputError(f"damping: must be >= 0 [s], got {damping!r}")
+        d = require_positive("damping", damping, allow_zero=True)
         marks = [self._node_list(element_set.mesh, m, "markers", "the mesh") for m in markers]
         body = ModalBody(self._name(name, "modal", self._bodies), fb, element_set, nodes, int(n_modes), ref, d,
                          marks)
@@ -274,7 +251,7 @@ class System:
             P = np.atleast_2d(np.asarray(points, dtype=float))
             if P.ndim != 2 or P.shape[1] != 3 or not np.all(np.isfinite(P)):
                 raise InputError(f"points: expected finite (K, 3) coordinates, got shape {P.shape}")
-        init = _finite("initial_angle", initial_angle)
+        init = require_finite("initial_angle", initial_angle)
         nm = self._name(name, "joint", self._joints)
         j = Revolute(nm, a, b, P, axis, init)
         h = JointHandle(len(self._joints), nm)
@@ -319,12 +296,12 @@ class System:
         (it lets go at the first step that reaches ``start_time``).
         """
         j = self._joint(joint)
-        k = _finite("stiffness", stiffness, 0.0)
-        c = _finite("damping", damping, 0.0)
-        t = _finite("target_angle", target_angle)
-        rt = _finite("release_time", release_time, 0.0)
-        st = _finite("start_time", start_time, 0.0)
-        la = None if latch_angle is None else _finite("latch_angle", latch_angle)
+        k = require_positive("stiffness", stiffness, allow_zero=True)
+        c = require_positive("damping", damping, allow_zero=True)
+        t = require_finite("target_angle", target_angle)
+        rt = require_positive("release_time", release_time, allow_zero=True)
+        st = require_positive("start_time", start_time, allow_zero=True)
+        la = None if latch_angle is None else require_finite("latch_angle", latch_angle)
         f = TorsionalSpringDamper(self._name(name, f"{j.name}.spring", self._forces), j, k, c, t, bool(latch), la,
                                   release_time=rt, start_time=st)
         return self._add_force(f)
@@ -417,7 +394,6 @@ class System:
         sh = self._body(shell, "shell")
         bd = self._body(body, "body")
         if sh.kind == "modal":
-            from .ffrf import ModalWeld
             if bd.kind != "rigid" or bd is sh.frame:
                 raise InputError("body: expected a rigid body other than the modal shell's frame")
             nd = self._node_list(sh.element.mesh, nodes, "nodes", f"shell {sh.name!r}")
@@ -449,9 +425,8 @@ class System:
                 q[sl], v[sl] = b.q_init, b.qd_init
         return q, v
 
-    def compile(self):
+    def compile(self) -> Assembly:
         """The compiled equations (:class:`petalsim.mbs.assembly.Assembly`)."""
-        from .assembly import Assembly
         return Assembly(self)
 
     def simulate(self, t_end, dt, rho_inf=0.9, output_every=1, newton=None, throw=False,
@@ -480,8 +455,6 @@ class System:
         -------
         petalsim.mbs.results.Results
         """
-        from .results import Results
-        from ..solvers.generalized_alpha import GeneralizedAlpha, check_run_arguments, integrate
         check_run_arguments(t_end, dt, output_every)
         GeneralizedAlpha(rho_inf)
         model = self.compile()
@@ -489,8 +462,7 @@ class System:
             model.check_redundancy()
         rec = integrate(model, t_end, dt, rho_inf=rho_inf, output_every=output_every, newton=newton,
                         q0=model.q0, v0=model.v0, throw=False, step_control=step_control)
-        out = Results.from_record(rec, self, model)
+        out = Results.from_record(rec, model)
         if throw and not out.success:
-            from ..errors import ConvergenceError
             raise ConvergenceError(out.message, partial=out)
         return out
