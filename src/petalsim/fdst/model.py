@@ -105,16 +105,16 @@ def build_model(sc: Scenario) -> FdstModel:
         cmesh = cmesh.with_directions(np.array([np.cos(ref_angle), np.sin(ref_angle), 0.0]))
     c_el = KirchhoffShell(cmesh, center_lam, **shell)
     spacecraft, sat_offset = None, np.zeros(3)
-    modal_center = sc.center.method == "hcm"
+    hybrid_center = sc.center.method == "hcm"
 
     def add_spacecraft():
         M, zc, J, z_sat = spacecraft_inertia(sc, geo)
         return (system.add_rigid_body(M, J, (0.0, 0.0, zc), name="spacecraft"),
                 np.array([0.0, 0.0, z_sat - zc]))
-    if modal_center and sc.support == "free-floating":     # the modal center's frame: first
+    if hybrid_center and sc.support == "free-floating":     # the modal center's frame: first
         spacecraft, sat_offset = add_spacecraft()
-    if modal_center:
-        center = _modal_center(system, sc, geo, c_el, spacecraft, beta)
+    if hybrid_center:
+        center = _hybrid_center(system, sc, geo, c_el, spacecraft, beta)
     else:
         center = system.add_shell(c_el, damping=beta, name="C")
     elements = {"C": c_el}
@@ -142,7 +142,7 @@ def build_model(sc: Scenario) -> FdstModel:
         brackets.append(bracket)
         center_brackets.append(center_bracket)
         _add_drive(system, sc, joint, spec, fold[k])
-    if not modal_center:                       # (a modal center is clamped on its frame, the hub)
+    if not hybrid_center:                       # (a modal center is clamped on its frame, the hub)
         if sc.support == "center-fixed":
             system.fix(center, nodes=geo.hub_nodes, dofs="all", name="hub_clamp")
         else:
@@ -152,7 +152,7 @@ def build_model(sc: Scenario) -> FdstModel:
                      brackets, elements, center_brackets)
 
 
-def _modal_center(system: System, sc: Scenario, geo: MirrorGeometry, element, spacecraft, damping):
+def _hybrid_center(system: System, sc: Scenario, geo: MirrorGeometry, element, spacecraft, damping):
     """The center mirror by the hybrid coordinate method: a modal body on the hub (a rigid hub
     held fixed when center-fixed, else the spacecraft it is part of), clamped on the hub circle,
     with the eight hinge brackets' edge segments as Craig-Bampton interfaces (markers)."""
@@ -163,7 +163,7 @@ def _modal_center(system: System, sc: Scenario, geo: MirrorGeometry, element, sp
         frame = spacecraft
     markers = [geo.hinge_edge_nodes(k)[0] for k in range(8)]
     try:
-        return system.add_modal_shell(frame, element, geo.hub_nodes, sc.hcm.n_modes, damping=damping,
+        return system.add_hybrid_shell(frame, element, geo.hub_nodes, sc.hcm.n_modes, damping=damping,
                                       name="C", markers=markers)
     except InputError as exc:
         raise InputError(f"hcm.{exc} on the center mirror's mesh; use fewer modes or a finer mesh") from None
@@ -198,7 +198,7 @@ def _hinge(system: System, sc: Scenario, geo: MirrorGeometry, k: int, center, pe
     system.attach(center, bc, nodes_c, name=f"bond_C{k + 1}")
     if petal is None:
         try:
-            petal = system.add_modal_shell(bp, element, nodes_p, sc.hcm.n_modes, frame_reference=(mid, A),
+            petal = system.add_hybrid_shell(bp, element, nodes_p, sc.hcm.n_modes, frame_reference=(mid, A),
                                            damping=damping, name=name)
         except InputError as exc:
             raise InputError(f"hcm.{exc} on petal {name}'s mesh; use fewer modes or a finer mesh") from None

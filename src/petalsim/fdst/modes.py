@@ -60,11 +60,11 @@ class ModalAnalysis:
         energies ``(k,)`` of the modes in sub-mirror ``i``."""
         obs = self.obs
         sl = obs.slices[i]
-        if i not in obs.modal:
+        if i not in obs.hybrid:
             phi = shapes[sl]
             energy = np.einsum("ik,ik->k", phi, self._mass[sl, sl] @ phi)
             return q[sl].reshape(-1, 3, 3)[:, 0], phi.reshape(-1, 3, 3, phi.shape[1])[:, 0], energy
-        b = obs.modal[i][0]
+        b = obs.hybrid[i][0]
         g = b.gdofs
         phi = shapes[g]
         energy = np.einsum("ik,ik->k", phi, b.mass_matrix(q[g]) @ phi)
@@ -101,7 +101,7 @@ def configuration(model, problem, opening) -> np.ndarray:
         Rh, th = geo.fold_transform(k, fwd, fold - float(opening[k]))
         T = Rh @ Rf.T
         d = th - T @ tf
-        if sysm._body(model.petals[k]).kind != "modal":    # a modal petal moves with its bracket
+        if sysm._body(model.petals[k]).kind != "hybrid":    # a modal petal moves with its bracket
             sl = sysm.coordinate_slice(model.petals[k])
             c = q[sl].reshape(-1, 3) @ T.T
             c[0::3] += d

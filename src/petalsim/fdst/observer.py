@@ -39,11 +39,11 @@ class FdstObserver:
         self.bodies = [model.center] + list(model.petals)
         self.slices = [sysm.coordinate_slice(h) for h in self.bodies]
         # hybrid-coordinate petals: (modal body, its frame's coordinate slice)
-        self.modal = {}
+        self.hybrid = {}
         for i, h in enumerate(self.bodies):
             b = sysm._body(h)
-            if b.kind == "modal":
-                self.modal[i] = (b, slice(b.frame.offset, b.frame.offset + 7))
+            if b.kind == "hybrid":
+                self.hybrid[i] = (b, slice(b.frame.offset, b.frame.offset + 7))
         self.sc_slice = None if model.spacecraft is None else sysm.coordinate_slice(model.spacecraft)
         self.bracket_slices = [sysm.coordinate_slice(h) for h in model.brackets]
         # every hinge bracket (both sides): part of the mirror when its momentum rate is summed
@@ -95,11 +95,11 @@ class FdstObserver:
     def coords(self, q, i) -> np.ndarray:
         """ANCF coordinates of sub-mirror ``i`` (0 = C, 1..8 = A1..A8): its own, or those
         equivalent to a hybrid-coordinate petal's frame pose and modal coordinates."""
-        if i in self.modal:
-            cached = getattr(self, "_modal_coords", None)   # set only during __call__
+        if i in self.hybrid:
+            cached = getattr(self, "_hybrid_coords", None)   # set only during __call__
             if cached is not None and cached[0] is q and i in cached[1]:
                 return cached[1][i]
-            b, fsl = self.modal[i]
+            b, fsl = self.hybrid[i]
             c = b.ancf_coordinates(q[fsl], q[self.slices[i]])
             if cached is not None and cached[0] is q:
                 cached[1][i] = c
@@ -147,11 +147,11 @@ class FdstObserver:
         hybrid-coordinate sub-mirrors' ANCF coordinates)`` if already computed
         (:meth:`surfaces_of_states`)."""
         # each modal sub-mirror's coordinates once per output
-        self._modal_coords = (q, dict(surfaces[2]) if surfaces is not None else {})
+        self._hybrid_coords = (q, dict(surfaces[2]) if surfaces is not None else {})
         try:
             return self._observe(t, q, v, acc, outputs, newton_it, with_surface, surfaces)
         finally:
-            self._modal_coords = None
+            self._hybrid_coords = None
 
     def _surface_coefficients(self, q) -> np.ndarray:
         return np.concatenate([self.coords(q, i) for i in range(len(self.rules))]).reshape(-1, 3)
@@ -167,7 +167,7 @@ class FdstObserver:
         shape, ecoef = self._position_stack
         coords = [[self.coords(q, i) for i in range(len(self.rules))] for q in Q]
         QC = np.ascontiguousarray(np.array([np.concatenate(c).reshape(-1, 3) for c in coords]))
-        modal = [{i: c[i] for i in self.modal} for c in coords]
+        modal = [{i: c[i] for i in self.hybrid} for c in coords]
         x = np.empty((len(Q), X.shape[0], 3))
         rms = np.empty((len(Q), len(self.rules)))
 
@@ -256,9 +256,9 @@ class FdstObserver:
         the hub exerts on it."""
         total = np.zeros(3)
         for i, Mh in enumerate(self.mass_h):
-            if i in self.modal:               # the inertial force's translation rows
-                g = self.modal[i][0].gdofs
-                total += self.modal[i][0].residual(q[g], v[g], acc[g])[:3]
+            if i in self.hybrid:               # the inertial force's translation rows
+                g = self.hybrid[i][0].gdofs
+                total += self.hybrid[i][0].residual(q[g], v[g], acc[g])[:3]
                 continue
             A = acc[self.slices[i]].reshape(-1, 3)
             total += self._position_row_sums[i] @ A   # position-coefficient rows (partition of unity)

@@ -45,7 +45,7 @@ class Assembly(Problem):
         rigid = [b for b in system._bodies if b.kind == "rigid"]
         self.group = RigidGroup(rigid) if rigid else None
         self.shells = [ShellBlock(b, self.g) for b in system._bodies if b.kind == "shell"]
-        self.hybrid = [b for b in system._bodies if b.kind == "modal"]
+        self.hybrid = [b for b in system._bodies if b.kind == "hybrid"]
         self.forces = list(system._forces)
         cons = ([Normalization(self.group)] if self.group is not None else []) + list(system._constraints)
         self.constraints = cons + switched_constraints(self.forces)

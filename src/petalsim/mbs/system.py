@@ -14,7 +14,7 @@ from ..solvers import GeneralizedAlpha, check_run_arguments, integrate
 from .assembly import Assembly
 from .bodies import Ground, RigidBody, ShellBody, _vec3
 from .constraints import AngleConstraint, Attachment, FixDofs, FixRigid
-from .ffrf import ModalBody, ModalWeld, frame_pose
+from .hybrid import HybridBody, HybridWeld, frame_pose
 from .forces import BodyTorque, JointTorque, PointForce, TorsionalSpringDamper
 from .handles import BodyHandle, ConstraintHandle, ForceHandle, JointHandle
 from .joints import Revolute
@@ -78,7 +78,7 @@ class System:
         b = self._body(body)
         if b.kind == "ground":
             raise InputError("body: the ground has no mass")
-        return float(b.mass) if b.kind in ("rigid", "modal") else float(b.element.mass)
+        return float(b.mass) if b.kind in ("rigid", "hybrid") else float(b.element.mass)
 
     def coordinate_slice(self, body) -> slice:
         """Where the coordinates of ``body`` (a handle) sit in the system's coordinate vector:
@@ -164,10 +164,10 @@ class System:
                          velocity, angular_velocity)
         return self._add_body(body)
 
-    def add_modal_shell(self, frame, element_set, interface, n_modes, frame_reference=None,
+    def add_hybrid_shell(self, frame, element_set, interface, n_modes, frame_reference=None,
                         damping=0.0, name=None, markers=()) -> BodyHandle:
         """Add a shell as a floating-frame body (hybrid coordinate method,
-        :mod:`petalsim.mbs.ffrf`) on the rigid body ``frame``: ``n_modes`` fixed-interface modes
+        :mod:`petalsim.mbs.hybrid`) on the rigid body ``frame``: ``n_modes`` fixed-interface modes
         of ``element_set`` clamped at the ``interface`` nodes (indices or a node-set name),
         carried by the frame's motion. ``frame_reference``: the frame's pose ``(position (3,),
         rotation (3, 3))`` in the element set's reference configuration (default: the frame's
@@ -187,7 +187,7 @@ class System:
                frame_pose(_vec3("frame_reference[0]", frame_reference[0]), frame_reference[1]))
         d = require_positive("damping", damping, allow_zero=True)
         marks = [self._node_list(element_set.mesh, m, "markers", "the mesh") for m in markers]
-        body = ModalBody(self._name(name, "modal", self._bodies), fb, element_set, nodes, int(n_modes), ref, d,
+        body = HybridBody(self._name(name, "hybrid", self._bodies), fb, element_set, nodes, int(n_modes), ref, d,
                          marks)
         return self._add_body(body)
 
@@ -389,15 +389,15 @@ class System:
 
     def attach(self, shell, body, nodes, name=None) -> ConstraintHandle:
         """Attach shell nodes rigidly (position and both gradients) to a rigid body or the ground.
-        On a modal shell (:meth:`add_modal_shell`) the rigid body is welded to the nodes' marker
-        (:class:`petalsim.mbs.ffrf.ModalWeld`: their mean displacement and rotation, six equations)."""
+        On a modal shell (:meth:`add_hybrid_shell`) the rigid body is welded to the nodes' marker
+        (:class:`petalsim.mbs.hybrid.HybridWeld`: their mean displacement and rotation, six equations)."""
         sh = self._body(shell, "shell")
         bd = self._body(body, "body")
-        if sh.kind == "modal":
+        if sh.kind == "hybrid":
             if bd.kind != "rigid" or bd is sh.frame:
                 raise InputError("body: expected a rigid body other than the modal shell's frame")
             nd = self._node_list(sh.element.mesh, nodes, "nodes", f"shell {sh.name!r}")
-            return self._add_constraint(ModalWeld(self._name(name, "attach", self._chandles), sh, bd, nd),
+            return self._add_constraint(HybridWeld(self._name(name, "attach", self._chandles), sh, bd, nd),
                                         "attachment")
         if sh.kind != "shell":
             raise InputError("shell: expected an ANCF shell body")
@@ -419,7 +419,7 @@ class System:
             sl = slice(b.offset, b.offset + b.n)
             if b.kind == "rigid":
                 q[sl], v[sl] = b.q0(), b.qd0()
-            elif b.kind == "modal":
+            elif b.kind == "hybrid":
                 q[sl], v[sl] = 0.0, 0.0
             else:
                 q[sl], v[sl] = b.q_init, b.qd_init

@@ -1,5 +1,12 @@
-"""Floating-frame-of-reference bodies (the hybrid coordinate method): a shell's small elastic
-deformation in a few modes, carried by a rigid reference frame.
+"""Hybrid-coordinate bodies (the hybrid coordinate method, a floating frame of reference
+formulation): a shell's small elastic deformation in a few modes, carried by a rigid reference
+frame.
+
+Names: the library calls this body *hybrid* everywhere (this module, :class:`HybridBody`,
+:class:`HybridWeld`, :meth:`petalsim.mbs.System.add_hybrid_shell`, body kind ``"hybrid"``); a
+scenario selects it with ``method = "hcm"`` and configures it in its ``[hcm]`` table (the
+*hybrid coordinate method* of the paper); the formulation is Shabana's floating frame of
+reference (FFRF). The coordinates the body adds are its *modal* coordinates ``eta``.
 
 The frame is an existing rigid body of the system (its own mass and inertia stay: a hinge
 bracket, a hub); the shell is clamped to it at ``interface`` nodes, so its modes are the
@@ -35,14 +42,19 @@ in ``eta``: no geometric stiffening, the method's known limit for large deformat
 """
 from __future__ import annotations
 
-import numpy as np
-import scipy.sparse as sp
-
 import logging
 
+import numpy as np
+import scipy.linalg as sla
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+
 from ..errors import InputError
+from ..shell_model import ShellModel
+from ._hybrid_numba import hybrid_residual, hybrid_tangents, weld_first
 from .constraints import DenseConstraint
-from .rotation import G_matrix, quaternion_from_matrix, rotation_matrix
+from .jet import Jet
+from .rotation import G_matrix, quaternion_from_matrix, rotate_hessian_tensor, rotation_matrix
 
 log = logging.getLogger(__name__)
 
@@ -54,7 +66,8 @@ def _axial(Y: np.ndarray) -> np.ndarray:
 
 
 def _cross(a, b):
-    """Cross product of two 3-vectors (np.cross costs ~30 us of argument handling)."""
+    """Cross product of two 3-vectors (without np.cross's argument handling, which costs more
+    than the products for one pair)."""
     return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
 
 
@@ -72,24 +85,23 @@ def _skew(v):
     return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
 
 
-class ModalBody:
+class HybridBody:
     """A shell as a floating-frame body on a rigid ``frame`` (see module docstring).
 
     ``element``: the shell's element set on its *reference* mesh; ``q_frame_ref``: the frame's
     pose ``(R, p)`` in that reference configuration; ``q_shell_init``: the shell's initial ANCF
     coordinates (the frame moved rigidly with it, so that ``eta = 0`` at the start);
     ``interface``: the nodes clamped to the frame; ``n_modes``; ``damping`` beta [s];
-    ``markers``: node sets where rigid bodies attach (:class:`ModalWeld`), interfaces of a
+    ``markers``: node sets where rigid bodies attach (:class:`HybridWeld`), interfaces of a
     Craig-Bampton basis: the normal modes are those with ``interface`` and every marker clamped,
     and each marker adds the six static constraint modes of a unit rigid motion of its nodes (the
     others free of load), so a marker's nodes move rigidly, as a bonded bracket makes them, and
     the static stiffness at each marker is the full shell's; the basis is then re-diagonalized
     (Ritz vectors, ``n_modes + 6 len(markers)`` modes)."""
 
-    kind = "modal"
+    kind = "hybrid"
 
     def __init__(self, name, frame, element, interface, n_modes, q_frame_ref, damping=0.0, markers=()):
-        from ..shell_model import ShellModel
         self.name = name
         self.frame = frame
         self.element = element
@@ -232,10 +244,9 @@ class ModalBody:
 
     def residual(self, x, v, a) -> np.ndarray:
         """The residual at one state (:meth:`batch_residual`'s terms, compiled:
-        :mod:`petalsim.mbs._ffrf_numba`)."""
-        from ._ffrf_numba import modal_residual
+        :mod:`petalsim.mbs._hybrid_numba`)."""
         out = np.empty(7 + self.n)
-        modal_residual(np.ascontiguousarray(x, dtype=float), np.ascontiguousarray(v, dtype=float),
+        hybrid_residual(np.ascontiguousarray(x, dtype=float), np.ascontiguousarray(v, dtype=float),
                        np.ascontiguousarray(a, dtype=float), *self._kernel_args, out)
         return out
 
@@ -273,9 +284,8 @@ class ModalBody:
         n = 7 + self.n
         h, hv = self._fd_steps(v)
         if g is None or not np.any(g):                 # no gravity: the compiled differences
-            from ._ffrf_numba import modal_tangents
             K, C = np.empty((n, n)), np.empty((n, n))
-            modal_tangents(np.ascontiguousarray(x, dtype=float), np.ascontiguousarray(v, dtype=float),
+            hybrid_tangents(np.ascontiguousarray(x, dtype=float), np.ascontiguousarray(v, dtype=float),
                            np.ascontiguousarray(a, dtype=float), h, hv, *self._kernel_args, K, C)
             return K, C
         return self._batched_tangents(x, v, a, g, h, hv)
@@ -351,8 +361,6 @@ def _ritz_with_markers(element, interface, markers, modes):
     """Natural modes of the shell clamped on ``interface`` in the span of ``modes (n, n_dof)`` and
     the static shapes of a unit rigid motion (three translations, three rotations about the
     centroid) of each marker's nodes: ``(omega^2 (k,), shapes (k, n_dof))``, mass normalized."""
-    import scipy.linalg as sla
-    import scipy.sparse.linalg as spla
     q = np.asarray(element.q_ref, float).reshape(-1, 3, 3)       # node, (r, r_u, r_v), xyz
     _, K = element.internal_force_and_tangent(element.q_ref)
     K = sp.csr_matrix(K)
@@ -388,8 +396,8 @@ def _ritz_with_markers(element, interface, markers, modes):
     return np.clip(w2, 0.0, None), (B.T @ (T @ Z)).T
 
 
-class ModalWeld(DenseConstraint):
-    """A rigid body welded to the marker of a modal body's node set (:meth:`ModalBody.marker_maps`):
+class HybridWeld(DenseConstraint):
+    """A rigid body welded to the marker of a modal body's node set (:meth:`HybridBody.marker_maps`):
     the body's point at the marker and its axes follow the marker, whose position and small
     rotation are linear in the modal coordinates and carried by the frame:
 
@@ -402,10 +410,9 @@ class ModalWeld(DenseConstraint):
     first and second derivatives are closed-form (cf. RBE3/MarkerSuperElementRigid markers of
     commercial and open FFRF codes)."""
 
-    kind = "modal_weld"
+    kind = "hybrid_weld"
 
     def __init__(self, name, modal, body, nodes):
-        from .rotation import rotate_hessian_tensor
         super().__init__(name)
         self.m = 6
         fr = modal.frame
@@ -429,10 +436,8 @@ class ModalWeld(DenseConstraint):
     def jet(self, x, t, second):
         """The six equations' values, Jacobian and (``second``) Hessians over the local
         coordinates (body 0:7, frame 7:14, eta 14:), all four carried vectors of each side at once."""
-        from .jet import Jet
         n = self.n_loc
         if not second:                       # the residuals' path, compiled
-            from ._ffrf_numba import weld_first
             val, jac = np.empty(6), np.empty((6, n))
             weld_first(np.ascontiguousarray(x, dtype=float), self._C_c, self._L_c, self._Te_c,
                        self._Tb_c, val, jac)

@@ -1,6 +1,6 @@
 """Numba kernel of a hybrid-coordinate body's residual at one state.
 
-The terms of :meth:`petalsim.mbs.ffrf.ModalBody.batch_residual` (inertial with every coupling
+The terms of :meth:`petalsim.mbs.hybrid.HybridBody.batch_residual` (inertial with every coupling
 and quadratic-velocity term, modal stiffness and damping), written as loops for one state: the
 Newton iteration evaluates each body once per residual, where the array expressions cost ~0.2 ms
 of NumPy call overhead for a few thousand flops. The batched NumPy form stays for the
@@ -42,9 +42,9 @@ def _cross(a, b, out):  # pragma: no cover - compiled
 
 
 @njit(cache=True, fastmath=False, nogil=True)
-def modal_residual(x, v, acc, mass, s0, S_phi, B_t, X_l, U0, B_sym, M_ee, K_cross, omega2,
+def hybrid_residual(x, v, acc, mass, s0, S_phi, B_t, X_l, U0, B_sym, M_ee, K_cross, omega2,
                    damping, out):  # pragma: no cover - compiled
-    """``out (7 + k,)``: the residual of :meth:`ModalBody.batch_residual` at one state."""
+    """``out (7 + k,)``: the residual of :meth:`HybridBody.batch_residual` at one state."""
     k = S_phi.shape[1]
     A = np.empty((3, 3))
     G = np.empty((3, 4))
@@ -135,8 +135,8 @@ def modal_residual(x, v, acc, mass, s0, S_phi, B_t, X_l, U0, B_sym, M_ee, K_cros
 
 @njit(cache=True, fastmath=False, nogil=True)
 def weld_first(x, C, L, Te, Tb, val, jac):  # pragma: no cover - compiled
-    """Values ``val (6,)`` and Jacobian ``jac (6, n)`` of :class:`ModalWeld`'s equations (the
-    first-order part of :meth:`ModalWeld.jet`): local coordinates body 0:7, frame 7:14, eta 14:.
+    """Values ``val (6,)`` and Jacobian ``jac (6, n)`` of :class:`HybridWeld`'s equations (the
+    first-order part of :meth:`HybridWeld.jet`): local coordinates body 0:7, frame 7:14, eta 14:.
     ``Te (3, 3, 4, 4)``, ``Tb (4, 3, 4, 4)``: ``d^2(A(p) s)/dp^2`` of the unit vectors and of the
     body's carried vectors; ``C (4, 3)``, ``L (4, 3, n_m)``: the frame's carried vectors."""
     n = jac.shape[1]
@@ -221,11 +221,11 @@ def weld_first(x, C, L, Te, Tb, val, jac):  # pragma: no cover - compiled
 
 
 @njit(cache=True, fastmath=False, nogil=True)
-def modal_tangents(x, v, acc, h, hv, mass, s0, S_phi, B_t, X_l, U0, B_sym, M_ee, K_cross, omega2,
+def hybrid_tangents(x, v, acc, h, hv, mass, s0, S_phi, B_t, X_l, U0, B_sym, M_ee, K_cross, omega2,
                    damping, K, C):  # pragma: no cover - compiled
     """``K = d(residual)/dx`` and ``C = d(residual)/dv`` by central differences of
-    :func:`modal_residual` (steps ``h``, ``hv`` per coordinate), written into ``K, C (n, n)``:
-    the terms of :meth:`ModalBody.tangents` without gravity, one state at a time."""
+    :func:`hybrid_residual` (steps ``h``, ``hv`` per coordinate), written into ``K, C (n, n)``:
+    the terms of :meth:`HybridBody.tangents` without gravity, one state at a time."""
     n = x.shape[0]
     rp = np.empty(n)
     rm = np.empty(n)
@@ -233,16 +233,16 @@ def modal_tangents(x, v, acc, h, hv, mass, s0, S_phi, B_t, X_l, U0, B_sym, M_ee,
     vp = v.copy()
     for j in range(n):
         xp[j] = x[j] + h[j]
-        modal_residual(xp, v, acc, mass, s0, S_phi, B_t, X_l, U0, B_sym, M_ee, K_cross, omega2, damping, rp)
+        hybrid_residual(xp, v, acc, mass, s0, S_phi, B_t, X_l, U0, B_sym, M_ee, K_cross, omega2, damping, rp)
         xp[j] = x[j] - h[j]
-        modal_residual(xp, v, acc, mass, s0, S_phi, B_t, X_l, U0, B_sym, M_ee, K_cross, omega2, damping, rm)
+        hybrid_residual(xp, v, acc, mass, s0, S_phi, B_t, X_l, U0, B_sym, M_ee, K_cross, omega2, damping, rm)
         xp[j] = x[j]
         for i in range(n):
             K[i, j] = (rp[i] - rm[i]) / (2.0 * h[j])
         vp[j] = v[j] + hv[j]
-        modal_residual(x, vp, acc, mass, s0, S_phi, B_t, X_l, U0, B_sym, M_ee, K_cross, omega2, damping, rp)
+        hybrid_residual(x, vp, acc, mass, s0, S_phi, B_t, X_l, U0, B_sym, M_ee, K_cross, omega2, damping, rp)
         vp[j] = v[j] - hv[j]
-        modal_residual(x, vp, acc, mass, s0, S_phi, B_t, X_l, U0, B_sym, M_ee, K_cross, omega2, damping, rm)
+        hybrid_residual(x, vp, acc, mass, s0, S_phi, B_t, X_l, U0, B_sym, M_ee, K_cross, omega2, damping, rm)
         vp[j] = v[j]
         for i in range(n):
             C[i, j] = (rp[i] - rm[i]) / (2.0 * hv[j])

@@ -46,8 +46,8 @@ def _modal_petal(n_modes, **options):
     el, nodes, P, A = petal(3, 4)
     s = ps.System(gravity=None)
     frame = s.add_rigid_body(2e-4, np.eye(3) * 1e-6, P.mean(axis=0), orientation=A)
-    s.add_modal_shell(frame, el, nodes, n_modes, **options)
-    return el, next(b for b in s._bodies if b.kind == "modal")
+    s.add_hybrid_shell(frame, el, nodes, n_modes, **options)
+    return el, next(b for b in s._bodies if b.kind == "hybrid")
 
 
 def test_inertial_forces_are_the_ancf_shells_projected():
@@ -134,7 +134,7 @@ def test_zero_modes_move_as_the_engines_rigid_body():
             body = s.add_rigid_body(mf + m, Jf + J_shell, com)
         else:
             body = s.add_rigid_body(mf, Jf, com)
-            s.add_modal_shell(body, el, nodes, 0)
+            s.add_hybrid_shell(body, el, nodes, 0)
         hinge = s.add_revolute(s.ground, body, point=P[0], axis=P[1] - P[0])
         s.add_torsional_spring_damper(hinge, 1.7, 0.01, target_angle=0.5)
         out = s.simulate(0.3, 1e-3, output_every=10, throw=True, newton=TIGHT)
@@ -149,7 +149,7 @@ def test_locked_frame_gives_the_clamped_shells_frequencies():
     el, nodes, P, A = petal()
     s = ps.System(gravity=None)
     frame = s.add_rigid_body(2e-4, np.eye(3) * 1e-6, P.mean(axis=0), orientation=A)
-    s.add_modal_shell(frame, el, nodes, 8)
+    s.add_hybrid_shell(frame, el, nodes, 8)
     hinge = s.add_revolute(s.ground, frame, point=P[0], axis=P[1] - P[0])
     s.add_servo(hinge, lambda t: 0.0, lambda t: 0.0, lambda t: 0.0)
     p = s.compile()
@@ -170,7 +170,7 @@ def test_flexible_swing_against_the_ancf_shell():
         s = ps.System(gravity=None)
         frame = s.add_rigid_body(2e-4, np.eye(3) * 1e-6, P.mean(axis=0), orientation=A)
         if modal:
-            s.add_modal_shell(frame, el, nodes, 12)
+            s.add_hybrid_shell(frame, el, nodes, 12)
         else:
             s.attach(s.add_shell(el), frame, nodes)
         hinge = s.add_revolute(s.ground, frame, point=P[0], axis=P[1] - P[0])
@@ -196,7 +196,7 @@ def test_gravity_on_a_modal_pendulum():
             body = s.add_rigid_body(1e-3 + m, np.eye(3) * 1e-5 + J_shell, com)
         else:
             body = s.add_rigid_body(1e-3, np.eye(3) * 1e-5, com)
-            s.add_modal_shell(body, el, nodes, 0)
+            s.add_hybrid_shell(body, el, nodes, 0)
         hinge = s.add_revolute(s.ground, body, point=P[0], axis=P[1] - P[0])
         out = s.simulate(0.3, 1e-3, output_every=10, throw=True, newton=TIGHT)
         angles.append(out.joint_angle(hinge))
@@ -250,7 +250,7 @@ def _center_with_bracket(modal, n_modes=12, torque=0.05):
     br = s.add_rigid_body(m, np.eye(3) * m * L ** 2 / 12, P.mean(axis=0),
                           orientation=np.column_stack([ex, np.cross(ez, ex), ez]), name="bracket")
     if modal:
-        c = s.add_modal_shell(hub, el, geo.hub_nodes, n_modes, damping=1e-4, markers=[seg], name="C")
+        c = s.add_hybrid_shell(hub, el, geo.hub_nodes, n_modes, damping=1e-4, markers=[seg], name="C")
     else:
         c = s.add_shell(el, damping=1e-4, name="C")
         s.attach(c, hub, geo.hub_nodes)
@@ -260,9 +260,9 @@ def _center_with_bracket(modal, n_modes=12, torque=0.05):
 
 
 def test_modal_weld_derivatives_match_finite_differences():
-    from petalsim.mbs.ffrf import ModalWeld
+    from petalsim.mbs.hybrid import HybridWeld
     s, br, _ = _center_with_bracket(True, n_modes=4)
-    weld = next(c for c in s._constraints if isinstance(c, ModalWeld))
+    weld = next(c for c in s._constraints if isinstance(c, HybridWeld))
     rng = np.random.default_rng(3)
     x = np.zeros(len(weld.gdofs))
     x[:7] = s._body(br).q0()
