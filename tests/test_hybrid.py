@@ -260,7 +260,7 @@ def _center_with_bracket(modal, n_modes=12, torque=0.05):
 
 
 def test_modal_weld_derivatives_match_finite_differences():
-    from petalsim.mbs.hybrid import HybridWeld
+    from petalsim.mbs.hybrid_weld import HybridWeld
     s, br, _ = _center_with_bracket(True, n_modes=4)
     weld = next(c for c in s._constraints if isinstance(c, HybridWeld))
     rng = np.random.default_rng(3)

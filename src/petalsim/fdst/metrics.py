@@ -123,14 +123,6 @@ def weighted_rms(d: np.ndarray, w: np.ndarray, xy: np.ndarray | None = None) -> 
     return float(weighted_rms_kernel(d, w, np.ascontiguousarray(xy, dtype=float), True))
 
 
-def frame_from_node(r: np.ndarray, r_u: np.ndarray, r_v: np.ndarray):
-    """Orthonormal frame ``(3, 3)`` (columns e1, e2, n) of a shell node: e1 along r_u."""
-    e1 = r_u / np.linalg.norm(r_u)
-    n = np.cross(r_u, r_v)
-    n /= np.linalg.norm(n)
-    return np.column_stack([e1, np.cross(n, e1), n])
-
-
 def pointing(axis0: np.ndarray, axis: np.ndarray) -> tuple[float, float, float]:
     """Angle between the optical axes [rad] and the small-rotation components about x and y,
     both measured in the initial frame where ``axis0`` is +z."""
@@ -142,11 +134,3 @@ def distance_from_axis(points: np.ndarray, origin: np.ndarray, axis: np.ndarray)
     """Distance of ``points (n, 3)`` from the line through ``origin`` along unit ``axis``."""
     d = points - origin
     return np.linalg.norm(d - np.outer(d @ axis, axis), axis=1)
-
-
-def rotate_about(points: np.ndarray, p: np.ndarray, axis: np.ndarray, angle: float) -> np.ndarray:
-    """Rotate ``points (n, 3)`` by ``angle`` [rad] about the line through ``p`` along unit ``axis``."""
-    k = axis / np.linalg.norm(axis)
-    d = points - p
-    c, s = np.cos(angle), np.sin(angle)
-    return p + d * c + np.cross(k, d) * s + np.outer(d @ k, k) * (1 - c)

@@ -9,11 +9,18 @@ Workflow::
     out = system.simulate(t_end=2.0, dt=1e-3, rho_inf=0.9, output_every=10)
     out.joint_angle(hinge), out.energy, out.momentum_angular
 
-Modules: :mod:`~petalsim.mbs.bodies` (ground, rigid bodies with Euler parameters, ANCF
-shells), :mod:`~petalsim.mbs.joints` (revolute joints and hinge angles),
+Modules. Model: :mod:`~petalsim.mbs.system` (the builder API), :mod:`~petalsim.mbs.bodies`
+(ground, rigid bodies with Euler parameters, ANCF shells), :mod:`~petalsim.mbs.hybrid` and
+:mod:`~petalsim.mbs.hybrid_weld` (hybrid-coordinate shells), :mod:`~petalsim.mbs.joints` and
+:mod:`~petalsim.mbs.revolute_batch` (revolute joints and hinge angles),
 :mod:`~petalsim.mbs.constraints` (fix, attachment, servo/latch), :mod:`~petalsim.mbs.forces`
-(spring-dampers, torques, point forces), :mod:`~petalsim.mbs.assembly` (residuals and the sparse
-iteration matrix), :mod:`~petalsim.mbs.system` (the builder API).
+(spring-dampers, torques, point forces). Compiled equations: :mod:`~petalsim.mbs.assembly` (the
+facade the integrator sees) over :mod:`~petalsim.mbs.layout` (coordinates and multiplier rows),
+:mod:`~petalsim.mbs.scales`, :mod:`~petalsim.mbs.constraint_batch`,
+:mod:`~petalsim.mbs.residual`, :mod:`~petalsim.mbs.iteration_matrix`,
+:mod:`~petalsim.mbs.switching`, :mod:`~petalsim.mbs.corotation`,
+:mod:`~petalsim.mbs.diagnostics` and :mod:`~petalsim.mbs.redundancy`. Results:
+:mod:`~petalsim.mbs.results`; linearized modes: :mod:`~petalsim.mbs.modes`.
 """
 from __future__ import annotations
 

@@ -2,8 +2,8 @@
 
 The terms of :meth:`petalsim.mbs.hybrid.HybridBody.batch_residual` (inertial with every coupling
 and quadratic-velocity term, modal stiffness and damping), written as loops for one state: the
-Newton iteration evaluates each body once per residual, where the array expressions cost ~0.2 ms
-of NumPy call overhead for a few thousand flops. The batched NumPy form stays for the
+Newton iteration evaluates each body once per residual, where the array expressions spend far
+more in NumPy's call overhead than in their few thousand flops. The batched NumPy form stays for the
 finite-difference tangents (many states at once) and is the reference of the tests.
 
 Euler parameters ``p = (e0, e)``: ``A(p) = (e0^2 - e.e) I + 2 e e^T + 2 e0 [e]x`` (the homogeneous

@@ -1,7 +1,7 @@
 """Numba kernel of the rigid bodies' share of the residual (:meth:`petalsim.mbs.bodies.RigidGroup.
 add_residual`): the einsum expressions of :meth:`~petalsim.mbs.bodies.RigidGroup.inertial_force`
-body by body in one compiled loop (NumPy's eight small einsums and products cost ~60 us a
-residual on the telescope's 25 brackets and hub, as much as the arithmetic of 100 shell elements)."""
+body by body in one compiled loop (NumPy's eight small einsums and products on a few dozen
+bodies are dominated by call overhead)."""
 from __future__ import annotations
 
 import numpy as np

@@ -1,9 +1,9 @@
 """Numba kernels of :meth:`petalsim.mbs.shell_group.ShellGroup.add_residual`: the shells' mass
 matrix times the accelerations on a range of its node rows, and the scatter of the element forces and
-the inertial and gravity terms into the model's residual. They do in compiled loops what SciPy's
-product, ``np.bincount`` and three indexed updates did (each a pass over the shells' 6000
-coordinates with its own temporary, ~0.2 ms a residual on the telescope), with the same
-arithmetic in the same order, so the residual is bit-identical."""
+the inertial and gravity terms into the model's residual. They do in compiled loops, one pass
+without temporaries, what SciPy's product, ``np.bincount`` and three indexed updates would do in
+a pass each, with the same arithmetic in the same order, so the residual is bit-identical to
+that form."""
 from __future__ import annotations
 
 from numba import njit

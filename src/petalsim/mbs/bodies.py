@@ -106,7 +106,6 @@ class RigidBody:
         self.p0 = check_orientation("orientation", orientation)
         self.v0 = _vec3("velocity", velocity)
         w = _vec3("angular_velocity", angular_velocity)
-        self.w0 = w
         self.pd0 = 0.5 * E_matrix(self.p0).T @ w
         self.offset = -1
 
@@ -178,10 +177,6 @@ class ShellBody:
     def dofs(self) -> np.ndarray:
         return self.offset + np.arange(self.n)
 
-    def node_dofs(self, node: int) -> np.ndarray:
-        """The 9 local dofs of a node: position, d/du, d/dv (each x, y, z)."""
-        return 9 * int(node) + np.arange(9)
-
     def gravity_vector(self, g: np.ndarray) -> np.ndarray:
         """``G (n,)``: ``g`` on every position block, 0 on gradients; ``f_g = M G`` is exact."""
         G = np.zeros(self.n)
@@ -199,11 +194,6 @@ class ShellBody:
 
     def linear_momentum(self, qd: np.ndarray) -> np.ndarray:
         return self.mass_rows @ qd
-
-    def angular_momentum(self, q: np.ndarray, qd: np.ndarray, Mv: np.ndarray | None = None) -> np.ndarray:
-        """About the origin [kg m^2/s]; ``Mv`` = ``M qd`` if already computed."""
-        Mv = (self.M @ qd if Mv is None else Mv).reshape(-1, 3)
-        return cross(q.reshape(-1, 3), Mv).sum(axis=0)
 
     def mass_moment(self, q: np.ndarray) -> tuple[float, np.ndarray]:
         """Total mass [kg] and first mass moment ``sum m x`` [kg m] (from ``M``'s position rows)."""

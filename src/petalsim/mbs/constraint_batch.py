@@ -2,7 +2,7 @@
 buffer (in :class:`~petalsim.mbs.layout.RowLayout` order), and their time terms.
 
 Vectorized groups: all attachments (one compiled call), all framed rigid-rigid revolute joints
-(:class:`~petalsim.mbs.joints.RevoluteBatch`) and the angle constraints on them (servos,
+(:class:`~petalsim.mbs.revolute_batch.RevoluteBatch`) and the angle constraints on them (servos,
 latches); the other constraints are evaluated one by one. Switched-off rows (and their Jacobian
 entries) are zero.
 """
@@ -11,8 +11,16 @@ from __future__ import annotations
 import numpy as np
 
 from .constraints import AngleConstraint, Attachment, _attachment_kernel
-from .joints import RevoluteBatch
+from .joints import Revolute
+from .kinematics import RigidSide
+from .revolute_batch import RevoluteBatch
 from .rotation import rotate_hessian_tensor
+
+
+def _batchable(c) -> bool:
+    """A framed revolute joint between two rigid bodies (:class:`RevoluteBatch` evaluates it)."""
+    return (isinstance(c, Revolute) and c.mode == "framed"
+            and isinstance(c.sa, RigidSide) and isinstance(c.sb, RigidSide))
 
 
 class ConstraintBatch:
@@ -26,7 +34,7 @@ class ConstraintBatch:
         self.m = layout.m
         self.jd = np.zeros(layout.jac_rows.size)
         self.attachments = self._attachment_maps(q0)
-        revs = [c for c in constraints if RevoluteBatch.supports(c)]
+        revs = [c for c in constraints if _batchable(c)]
         self.revolutes = RevoluteBatch(revs) if revs else None
         ang = []
         if revs:

@@ -33,7 +33,6 @@ class Constraint:
     """Base class: see module docstring."""
 
     kind = "constraint"
-    can_deactivate = False
     #: whether the constraint acts at the start of a run (the compiled model's
     #: :class:`~petalsim.mbs.switching.ConstraintSwitches` then owns the state)
     initially_active = True
@@ -231,8 +230,7 @@ class AngleConstraint(DenseConstraint):
 
     kind = "servo"
 
-    def __init__(self, name, joint, angle_fn, rate_fn=None, accel_fn=None, active=True,
-                 can_deactivate=False, breakpoints=()):
+    def __init__(self, name, joint, angle_fn, rate_fn=None, accel_fn=None, active=True, breakpoints=()):
         super().__init__(name)
         self.joint = joint
         #: times [s] where the prescribed angle is not smooth (error-controlled steps end there)
@@ -242,9 +240,7 @@ class AngleConstraint(DenseConstraint):
         self.gdofs = joint.gdofs
         self.length_rows = np.zeros(1, dtype=bool)
         self.initially_active = bool(active)
-        self.can_deactivate = can_deactivate
         self._set_dense_pattern()
-        joint.angle_used = True
 
     def target(self, t) -> float:
         return float(self.angle_fn(t))
@@ -288,8 +284,8 @@ def _attachment_batch(q, node_g, body, T, rows, dp_pos, phi, jd):  # pragma: no 
 
 @lru_cache(maxsize=1)
 def _attachment_kernel():
-    """:func:`_attachment_batch` compiled by Numba on first use (cached on disk): with ~100
-    attached nodes the NumPy version costs ~0.07 ms per residual in small-array overheads."""
+    """:func:`_attachment_batch` compiled by Numba on first use (cached on disk): with many
+    attached nodes the NumPy version is dominated by small-array overheads."""
     from numba import njit
     global _rotated_vectors
     _rotated_vectors = compiled_rotated_vectors()      # resolved when Numba compiles the batch

@@ -80,18 +80,17 @@ class TorsionalSpringDamper(ForceElement):
         # a preloaded spring (free angle beyond the stop) latches at the stop, not at its free angle
         self.latch_at = self.target if latch_angle is None else float(latch_angle)
         self.gdofs = joint.gdofs
-        joint.angle_used = True
         self.lock = None
         if latch:
             self.lock = AngleConstraint(f"{name}.latch", joint, lambda t, a=self.latch_at: a,
                                         rate_fn=lambda t: 0.0, accel_fn=lambda t: 0.0,
-                                        active=False, can_deactivate=True)
+                                        active=False)
         self.hold = None
         if self.start_time > 0.0:
             a0 = float(joint.initial_angle)
             self.hold = AngleConstraint(f"{name}.release_latch", joint, lambda t, a=a0: a,
                                         rate_fn=lambda t: 0.0, accel_fn=lambda t: 0.0,
-                                        active=True, can_deactivate=True)
+                                        active=True)
         self._side = None
 
     @property
@@ -169,7 +168,6 @@ class JointTorque(ForceElement):
         super().__init__(name)
         self.joint, self.fn = joint, torque_fn
         self.gdofs = joint.gdofs
-        joint.angle_used = True
 
     def evaluate(self, x, xd, t, jac=False):
         th = self.joint.angle(x, jac)

@@ -76,12 +76,6 @@ class Jet:
         return Jet(self.val[idx], self.jac[idx], None if self.hess is None else self.hess[idx],
                    self.second)
 
-    def project(self, C: np.ndarray) -> "Jet":
-        """Constant linear map ``C (m, k)`` applied to the vector."""
-        C = np.asarray(C, dtype=float)
-        h = None if self.hess is None else np.einsum("mk,kab->mab", C, self.hess)
-        return Jet(C @ self.val, C @ self.jac, h, self.second)
-
 
 _ZEROS = {}
 

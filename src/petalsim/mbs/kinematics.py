@@ -48,10 +48,6 @@ class GroundSide(Side):
     def to_body_vector(self, u) -> np.ndarray:
         return np.asarray(u, dtype=float)
 
-    def vec_first(self, x, s):
-        """Value and ``d/dp`` of a body vector (first order fast path): ``(val, None)``."""
-        return s, None
-
     def point(self, x, s, second=False) -> Jet:
         return Jet.constant(s, self.n_loc, second)
 
@@ -91,12 +87,6 @@ class RigidSide(Side):
             h[:, ip, ip] = self._tensor(s)
             self._hcache[key] = h
         return h
-
-    def vec_first(self, x, s):
-        """``(A(p) s, d(A(p) s)/dp (3, 4))`` without building a Jet (first-order fast path)."""
-        p = x[self.off + 3:self.off + 7]
-        Jp = self._tensor(s) @ p
-        return 0.5 * (Jp @ p), Jp
 
     def _vec(self, x, s, with_r, second):
         o = self.off

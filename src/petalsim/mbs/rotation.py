@@ -23,7 +23,7 @@ EPS3 = _EPS3  #: Levi-Civita tensor ``(3, 3, 3)``
 
 
 def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """``a x b`` for ``(..., 3)`` arrays (much faster than ``np.cross`` on small arrays)."""
+    """``a x b`` for ``(..., 3)`` arrays (without ``np.cross``'s argument handling, which dominates on small arrays)."""
     a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
     b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
     return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
@@ -170,7 +170,7 @@ def rotated_vectors(T, j, n_vec, q, p_at, V, dV):  # pragma: no cover - compiled
     of each body vector ``u_k``, rows ``12 k + 4 c + l``); for entry ``j`` and the Euler parameters
     ``p = q[p_at]`` (``p_at (4,)`` global indices) this writes ``V[k, c] = (A(p) u_k)_c = p.T p / 2``
     and ``dV[k, c, :] = d(A(p) u_k)_c/dp = T p`` for ``k < n_vec``. Plain Python loops: Numba
-    compiles it into the kernels that call it (:func:`petalsim.mbs.joints._revolute_kernel`,
+    compiles it into the kernels that call it (:func:`petalsim.mbs.revolute_batch.revolute_kernel`,
     :func:`petalsim.mbs.constraints._attachment_kernel`)."""
     for k in range(n_vec):
         for c in range(3):

@@ -87,7 +87,7 @@ class ShellGroup:
     rows, reference data, assumed-strain operators, ABD and damping coefficients) into one element
     set and calls the same kernel once: the same arithmetic, element by element, so the results
     equal the per-shell path to round-off (checked when the model is compiled; the per-shell path
-    is kept if they do not, or if an element is not a Numba-backed ``KirchhoffShell``).
+    is used if they do not, and :class:`StackingUnsupported` says why shells do not stack).
     """
 
     def __init__(self, shells):

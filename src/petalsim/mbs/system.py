@@ -1,4 +1,4 @@
-"""The model-building API: :class:`System`.
+"""The model-building API: :class:`System` (one class; long for its builder methods' parameters).
 
 Everything is given in global coordinates of the *initial* configuration [SI]; body-fixed data
 (offsets, axes) are derived by the library. Builder methods return typed handles
@@ -14,7 +14,8 @@ from ..solvers import GeneralizedAlpha, check_run_arguments, integrate
 from .assembly import Assembly
 from .bodies import Ground, RigidBody, ShellBody, _vec3
 from .constraints import AngleConstraint, Attachment, FixDofs, FixRigid
-from .hybrid import HybridBody, HybridWeld, frame_pose
+from .hybrid import HybridBody, frame_pose
+from .hybrid_weld import HybridWeld
 from .forces import BodyTorque, JointTorque, PointForce, TorsionalSpringDamper
 from .handles import BodyHandle, ConstraintHandle, ForceHandle, JointHandle
 from .joints import Revolute
@@ -390,7 +391,7 @@ class System:
     def attach(self, shell, body, nodes, name=None) -> ConstraintHandle:
         """Attach shell nodes rigidly (position and both gradients) to a rigid body or the ground.
         On a modal shell (:meth:`add_hybrid_shell`) the rigid body is welded to the nodes' marker
-        (:class:`petalsim.mbs.hybrid.HybridWeld`: their mean displacement and rotation, six equations)."""
+        (:class:`petalsim.mbs.hybrid_weld.HybridWeld`: their mean displacement and rotation, six equations)."""
         sh = self._body(shell, "shell")
         bd = self._body(body, "body")
         if sh.kind == "hybrid":
