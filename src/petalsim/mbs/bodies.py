@@ -195,6 +195,11 @@ class ShellBody:
     def linear_momentum(self, qd: np.ndarray) -> np.ndarray:
         return self.mass_rows @ qd
 
+    def angular_momentum(self, q: np.ndarray, qd: np.ndarray, Mv: np.ndarray | None = None) -> np.ndarray:
+        """About the origin [kg m^2/s]; ``Mv`` = ``M qd`` if already computed."""
+        Mv = (self.M @ qd if Mv is None else Mv).reshape(-1, 3)
+        return cross(q.reshape(-1, 3), Mv).sum(axis=0)
+
     def mass_moment(self, q: np.ndarray) -> tuple[float, np.ndarray]:
         """Total mass [kg] and first mass moment ``sum m x`` [kg m] (from ``M``'s position rows)."""
         W = self.mass_rows
