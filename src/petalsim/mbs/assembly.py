@@ -60,6 +60,11 @@ class Assembly(Problem):
             obj.prepare()
         self.q0, self.v0 = system._initial_state()
         self.scales = model_scales(self.n, system._points, self.group, self.shells, self.constraints, self.q0)
+        # the integrator's weights (:class:`~petalsim.mbs.scales.ModelScales`)
+        sc = self.scales
+        self.L, self.is_length, self.length_rows = sc.L, sc.is_length, sc.length_rows
+        self.coordinate_scale, self.newton_scale = sc.coordinate_scale, sc.newton_scale
+        self.constraint_scale, self.mass_scale = sc.constraint_scale, sc.mass_scale
         for sh in self.shells:
             sh.set_length(self.L)
         #: round-off level of the force residual [N] (the integrator's multiplier noise floor)
@@ -76,15 +81,6 @@ class Assembly(Problem):
                                         self.scales)
         self._unbatched_joints = [j for j in self.joints if self.batch.revolutes is None
                                   or id(j) not in {id(b) for b in self.batch.revolutes.joints}]
-
-    # ------------------------------------------------------------------ scales
-    L = property(lambda self: self.scales.L, doc="model length scale [m]")
-    is_length = property(lambda self: self.scales.is_length)
-    coordinate_scale = property(lambda self: self.scales.coordinate_scale)
-    newton_scale = property(lambda self: self.scales.newton_scale)
-    length_rows = property(lambda self: self.scales.length_rows)
-    constraint_scale = property(lambda self: self.scales.constraint_scale)
-    mass_scale = property(lambda self: self.scales.mass_scale)
 
     @property
     def pattern(self):
