@@ -4,7 +4,9 @@
   assembled tangent times ``q'`` (stressed shell, general and rigid-rotation velocities);
 - the vectorized first-order constraint evaluation (attachments, rigid-rigid revolutes, servo
   angles), the stacked kernel call over all shells, and the residual built on them, against the
-  per-constraint and per-shell evaluation.
+  per-constraint and per-shell evaluation;
+- the row layout (known before compiling, owned by the compiled model, nothing written into the
+  system's objects), switching one compiled model's constraints, and the per-shell fallback.
 """
 import numpy as np
 import pytest
@@ -163,3 +165,67 @@ def test_batched_joint_outputs_equal_the_per_joint_ones():
         g = j.gdofs
         want = framed_angle_rates(j, q[g], v[g], acc[g])
         assert got[id(j)] == pytest.approx(want, rel=1e-8, abs=1e-12)
+
+
+def _switched_system():
+    """Two rigid links on revolutes, one servo, one spring with a latch and a release latch (the
+    switched constraints after the system's own), and a shell fixed at a node set."""
+    s = ps.System(gravity=(0.0, 0.0, -9.81))
+    a = s.add_rigid_body(1.0, np.diag([0.01, 0.02, 0.02]), (0.1, 0.0, 0.0))
+    b = s.add_rigid_body(1.0, np.diag([0.01, 0.02, 0.02]), (0.3, 0.0, 0.0))
+    ja = s.add_revolute(s.ground, a, point=(0.0, 0.0, 0.0), axis=(0.0, 1.0, 0.0))
+    jb = s.add_revolute(a, b, point=(0.2, 0.0, 0.0), axis=(0.0, 1.0, 0.0))
+    servo = s.add_servo(ja, lambda t: 0.1 * t)
+    s.add_torsional_spring_damper(jb, 1.0, 0.01, target_angle=0.5, latch=True, start_time=0.1)
+    _, el = _plate(2, 2, origin=(1.0, 0.0))
+    plate = s.add_shell(el)
+    fix = s.fix(plate, nodes="u0")
+    return s, (ja, jb), (servo, fix)
+
+
+def test_layout_before_compile_equals_the_assembly_rows_and_compile_writes_nothing_into_the_system():
+    s, joints, cons = _switched_system()
+    before = s.layout()
+    objects = s._constraints + s._forces + [c for f in s._forces for c in (f.lock, f.hold) if c is not None]
+    attrs = [set(vars(o)) for o in objects]
+    model = s.compile()
+    assert [set(vars(o)) for o in objects] == attrs
+    assert model.layout() == before
+    # rows: 2 normalizations, the two revolutes (5 each), the servo, the 9 x 3 fixed coordinates,
+    # then the spring's latch and release latch
+    assert before.joint_rows == {joints[0].index: (2, 5), joints[1].index: (7, 5)}
+    assert before.constraint_rows == {cons[0].index: (12, 1), cons[1].index: (13, 27)}
+    assert model.m == 42
+    lock, hold = s._forces[0].lock, s._forces[0].hold
+    assert (model.rows.rows_of(lock).row0, model.rows.rows_of(hold).row0) == (40, 41)
+
+
+def test_set_active_switches_one_compiled_model_only():
+    s, _, _ = _switched_system()
+    lock, hold = s._forces[0].lock, s._forces[0].hold
+    one, two = s.compile(), s.compile()
+    assert not one.is_active(lock) and one.is_active(hold)
+    inactive = one.inactive_rows()
+    assert inactive[40] and not inactive[41] and inactive.sum() == 1
+    one.set_active(lock, True)
+    one.set_active(hold, False)
+    assert one.inactive_rows()[41] and not one.inactive_rows()[40]
+    assert np.array_equal(two.inactive_rows(), inactive)
+    assert np.array_equal(s.compile().inactive_rows(), inactive)
+    # a switched-off row's multiplier enters the iteration matrix's diagonal, the active one not
+    q, z = one.q0, np.zeros(one.n)
+    A = one.iteration_matrix(0.0, q, z, z, np.zeros(one.m), 1.0, 0.0, 0.0, 1.0).toarray()
+    assert A[one.n + 41, one.n + 41] == 1.0 and A[one.n + 40, one.n + 40] == 0.0
+
+
+def test_shells_that_do_not_stack_are_evaluated_one_by_one_and_say_why(caplog):
+    s = ps.System(gravity=None)
+    _, el = _plate(2, 2)
+    _, el2 = _plate(2, 2, origin=(0.7, 0.0))
+    el2._backend = "reference"
+    s.add_shell(el)
+    s.add_shell(el2)
+    with caplog.at_level("INFO", logger="petalsim.mbs.residual"):
+        model = s.compile()
+    assert model.shell_group is None and not model.has_shell_group
+    assert "not all shells use the compiled KirchhoffShell kernel" in caplog.text
