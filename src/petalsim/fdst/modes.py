@@ -19,7 +19,8 @@ import numpy as np
 from ..errors import InputError
 from ..mbs.modes import natural_modes
 from ..mbs.rotation import quaternion_from_matrix, rotation_matrix
-from .names import SUBMIRRORS
+from .names import PETALS, SUBMIRRORS
+from .observer import FdstObserver, mesh_cells, submirror_meshes
 
 #: the parts a mode's kinetic energy is shared over
 PARTS = SUBMIRRORS + ("rigid",)
@@ -50,7 +51,6 @@ class ModalAnalysis:
     """Modes of an :class:`~petalsim.fdst.model.FdstModel` about given states."""
 
     def __init__(self, model, problem, observer=None):
-        from .observer import FdstObserver
         self.model, self.problem = model, problem
         # the sub-mirrors' (equivalent) ANCF coordinates: a run's own observer, or a new one
         self.obs = FdstObserver(model) if observer is None else observer
@@ -143,7 +143,6 @@ def modes(scenario, *, at_angle: float | None = None, deployed: bool = False, co
     ``modes.vtu`` (the mode shapes as point data) there."""
     import xarray as xr
 
-    from .names import PETALS
     from .run import build_checked, prepare_output, resolve_scenario
     sc = resolve_scenario(scenario)
     if at_angle is not None and deployed:
@@ -180,7 +179,6 @@ def modes(scenario, *, at_angle: float | None = None, deployed: bool = False, co
     if folder is not None:
         ds.to_netcdf(folder / "modes.nc", engine="h5netcdf")
         from ..io.vtk import write_modes
-        from .observer import mesh_cells, submirror_meshes
         quads, ids = mesh_cells(submirror_meshes(model.geometry))
         write_modes(folder / "modes.vtu", st.points, quads, ids, st.node_shapes, st.frequency)
     return ds
