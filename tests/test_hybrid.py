@@ -8,8 +8,10 @@ import pytest
 
 import petalsim as ps
 from petalsim.elements.kirchhoff import KirchhoffShell
+from petalsim.errors import InputError
 from petalsim.fdst.model import build_geometry, build_laminate
 from petalsim.mbs.modes import natural_modes
+from petalsim.mesh import rectangle
 from petalsim.shell_model import ShellModel
 
 #: Newton converged to round-off, so that two formulations of the same equations agree to 1e-10
@@ -324,3 +326,16 @@ def test_telescope_center_by_hybrid_coordinates_matches_the_ancf_center():
         a, b = (float(np.abs(ds[name].sel(**sel)).max()) for ds in runs)
         assert b == pytest.approx(a, rel=5e-3), name
     np.testing.assert_allclose(freqs[1][6:], freqs[0][6:], rtol=5e-3)
+
+
+def test_hybrid_body_of_a_handle():
+    """System.hybrid_body gives the body behind an add_hybrid_shell handle (its kind "hybrid"),
+    and names the argument for any other body."""
+    s = ps.System(gravity=None)
+    mesh = rectangle(0.4, 0.2, 2, 1)
+    el = ps.KirchhoffShell(mesh, ps.Laminate.isotropic(70e9, 0.3, 2700.0, 2e-3))
+    frame = s.add_rigid_body(0.1, np.eye(3) * 1e-4, (0.0, 0.0, 0.0))
+    h = s.add_hybrid_shell(frame, el, mesh.node_sets["u0"], 2)
+    assert h.kind == "hybrid" and s.hybrid_body(h).n == 2
+    with pytest.raises(InputError, match="^body: expected a hybrid-coordinate body, got a rigid body$"):
+        s.hybrid_body(frame)

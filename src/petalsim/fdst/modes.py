@@ -101,7 +101,7 @@ def configuration(model, problem, opening) -> np.ndarray:
         Rh, th = geo.fold_transform(k, fwd, fold - float(opening[k]))
         T = Rh @ Rf.T
         d = th - T @ tf
-        if sysm._body(model.petals[k]).kind != "hybrid":    # a modal petal moves with its bracket
+        if model.petals[k].kind != "hybrid":    # a hybrid-coordinate petal moves with its bracket
             sl = sysm.coordinate_slice(model.petals[k])
             c = q[sl].reshape(-1, 3) @ T.T
             c[0::3] += d

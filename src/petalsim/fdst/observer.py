@@ -38,11 +38,11 @@ class FdstObserver:
         sysm = model.system
         self.bodies = [model.center] + list(model.petals)
         self.slices = [sysm.coordinate_slice(h) for h in self.bodies]
-        # hybrid-coordinate petals: (modal body, its frame's coordinate slice)
+        # hybrid-coordinate sub-mirrors: (their body, its frame's coordinate slice)
         self.hybrid = {}
         for i, h in enumerate(self.bodies):
-            b = sysm._body(h)
-            if b.kind == "hybrid":
+            if h.kind == "hybrid":
+                b = sysm.hybrid_body(h)
                 self.hybrid[i] = (b, slice(b.frame.offset, b.frame.offset + 7))
         self.sc_slice = None if model.spacecraft is None else sysm.coordinate_slice(model.spacecraft)
         self.bracket_slices = [sysm.coordinate_slice(h) for h in model.brackets]

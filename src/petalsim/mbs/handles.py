@@ -10,7 +10,7 @@ from dataclasses import dataclass
 
 @dataclass(frozen=True)
 class BodyHandle:
-    """A body: ``kind`` is ``"ground"``, ``"rigid"`` or ``"shell"``."""
+    """A body: ``kind`` is ``"ground"``, ``"rigid"``, ``"shell"`` or ``"hybrid"``."""
 
     index: int
     name: str

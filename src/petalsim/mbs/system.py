@@ -89,6 +89,14 @@ class System:
             raise InputError("body: the ground has no coordinates")
         return slice(b.offset, b.offset + b.n)
 
+    def hybrid_body(self, body) -> HybridBody:
+        """The :class:`~petalsim.mbs.hybrid.HybridBody` of a handle from :meth:`add_hybrid_shell`
+        (its modal maps, mass matrix and residual)."""
+        b = self._body(body)
+        if b.kind != "hybrid":
+            raise InputError(f"body: expected a hybrid-coordinate body, got a {b.kind} body")
+        return b
+
     def joints(self) -> tuple:
         """Handles of every joint, in the order they were added."""
         return tuple(h for h, _ in self._joints)
