@@ -42,11 +42,23 @@ class Assembly(Problem):
         self.system = system
         self.g = system.gravity
         self.n = system._n
+        self._collect_parts(system)
+        self._own_rows_and_switches(system)
+        self.q0, self.v0 = system._initial_state()
+        self._set_scales(system)
+        self._build_evaluators()
+
+    def _collect_parts(self, system):
+        """The bodies by kind (rigid bodies stacked in one group) and the force elements."""
         rigid = [b for b in system._bodies if b.kind == "rigid"]
         self.group = RigidGroup(rigid) if rigid else None
         self.shells = [ShellBlock(b, self.g) for b in system._bodies if b.kind == "shell"]
         self.hybrid = [b for b in system._bodies if b.kind == "hybrid"]
         self.forces = list(system._forces)
+
+    def _own_rows_and_switches(self, system):
+        """The constraints in row order (:mod:`petalsim.mbs.layout`), their rows and switches;
+        every constraint and force element reset for a run."""
         cons = ([Normalization(self.group)] if self.group is not None else []) + list(system._constraints)
         self.constraints = cons + switched_constraints(self.forces)
         #: the multiplier rows of :attr:`constraints` (:class:`~petalsim.mbs.layout.RowLayout`)
@@ -58,10 +70,10 @@ class Assembly(Problem):
         self.latches, self.releases = self.switches.latches, self.switches.releases
         for obj in self.constraints + self.forces:
             obj.prepare()
-        self.q0, self.v0 = system._initial_state()
-        self.scales = model_scales(self.n, system._points, self.group, self.shells, self.constraints, self.q0)
-        # the integrator's weights (:class:`~petalsim.mbs.scales.ModelScales`)
-        sc = self.scales
+
+    def _set_scales(self, system):
+        """The integrator's weights (:class:`~petalsim.mbs.scales.ModelScales`) and noise floor."""
+        sc = self.scales = model_scales(self.n, system._points, self.group, self.shells, self.constraints, self.q0)
         self.L, self.is_length, self.length_rows = sc.L, sc.is_length, sc.length_rows
         self.coordinate_scale, self.newton_scale = sc.coordinate_scale, sc.newton_scale
         self.constraint_scale, self.mass_scale = sc.constraint_scale, sc.mass_scale
@@ -69,6 +81,10 @@ class Assembly(Problem):
             sh.set_length(self.L)
         #: round-off level of the force residual [N] (the integrator's multiplier noise floor)
         self.force_noise = max([sh.force_noise for sh in self.shells], default=0.0)
+
+    def _build_evaluators(self):
+        """The iteration matrix, the constraint batch, the shells' stack, the residual, the
+        co-rotation hooks and the diagnostics, in this order (each may use the ones before)."""
         self._matrix = IterationMatrix(self.n, self.g, self.group, self.shells, self.forces, self.hybrid,
                                        self.constraints, self.rows, self.switches)
         self.batch = ConstraintBatch(self.constraints, self.rows, self.switches, self.q0)
@@ -79,8 +95,8 @@ class Assembly(Problem):
         self._diagnostics = Diagnostics(self.n, self.g, self.group, self.shells, self.shell_group, self.hybrid,
                                         self.forces, self.joints, self.angle_cons, self.batch, self.switches,
                                         self.scales)
-        self._unbatched_joints = [j for j in self.joints if self.batch.revolutes is None
-                                  or id(j) not in {id(b) for b in self.batch.revolutes.joints}]
+        batched = set() if self.batch.revolutes is None else {id(j) for j in self.batch.revolutes.joints}
+        self._unbatched_joints = [j for j in self.joints if id(j) not in batched]
 
     @property
     def pattern(self):

@@ -36,21 +36,9 @@ class ConstraintBatch:
         self.attachments = self._attachment_maps(q0)
         revs = [c for c in constraints if _batchable(c)]
         self.revolutes = RevoluteBatch(revs) if revs else None
-        ang = []
-        if revs:
-            self._rev_rows = np.concatenate([layout.rows_of(c).row0 + np.arange(5) for c in revs])
-            self._rev_pos = np.concatenate([np.arange(layout.rows_of(c).jac.start, layout.rows_of(c).jac.stop)
-                                            for c in revs])
-            jid = {id(j): i for i, j in enumerate(revs)}
-            ang = [c for c in constraints if isinstance(c, AngleConstraint) and id(c.joint) in jid]
-            self._ang_joint = np.array([jid[id(c.joint)] for c in ang], dtype=np.int64)
-            self._ang_rows = np.array([layout.rows_of(c).row0 for c in ang], dtype=np.int64)
-            self._ang_index = np.array([layout.index(c) for c in ang], dtype=np.int64)
-            self._ang_pos = (np.array([layout.rows_of(c).jac.start for c in ang], dtype=np.int64)[:, None]
-                             + np.arange(14)) if ang else np.zeros((0, 14), np.int64)
         #: the angle constraints evaluated with the revolute batch
-        self.angles = ang
-        batched = {id(c) for c in [c for c in constraints if isinstance(c, Attachment)] + revs + ang}
+        self.angles = self._revolute_maps(revs) if revs else []
+        batched = {id(c) for c in [c for c in constraints if isinstance(c, Attachment)] + revs + self.angles}
         self._generic = [(layout.index(c), c) for c in constraints if id(c) not in batched]
         self._cache = (None, None, None, None, None)
         self._target_cache = (None, None)
@@ -74,6 +62,21 @@ class ConstraintBatch:
         # d(A(p) u)/dp = T_u p, T_u constant (3, 4, 4) per body vector u: (K, 36, 4)
         T = np.array([[rotate_hessian_tensor(u) for u in Vk] for Vk in V]).reshape(-1, 36, 4)
         return node_g, body, T, rows, dp_pos
+
+    def _revolute_maps(self, revs):
+        """Rows and Jacobian data positions of the batched revolutes and of the angle
+        constraints on them; returns those angle constraints."""
+        rows_of = self.layout.rows_of
+        self._rev_rows = np.concatenate([rows_of(c).row0 + np.arange(5) for c in revs])
+        self._rev_pos = np.concatenate([np.arange(rows_of(c).jac.start, rows_of(c).jac.stop) for c in revs])
+        jid = {id(j): i for i, j in enumerate(revs)}
+        ang = [c for c in self.constraints if isinstance(c, AngleConstraint) and id(c.joint) in jid]
+        self._ang_joint = np.array([jid[id(c.joint)] for c in ang], dtype=np.int64)
+        self._ang_rows = np.array([rows_of(c).row0 for c in ang], dtype=np.int64)
+        self._ang_index = np.array([self.layout.index(c) for c in ang], dtype=np.int64)
+        self._ang_pos = (np.array([rows_of(c).jac.start for c in ang], dtype=np.int64)[:, None]
+                         + np.arange(14)) if ang else np.zeros((0, 14), np.int64)
+        return ang
 
     def _angle_targets(self, t):
         ct, vals = self._target_cache
