@@ -41,15 +41,12 @@ def deployed_stiffness(scenario, count: int = 8) -> DeployedStiffness:
     """Frequencies and unit-force deflections of ``scenario``'s mirror deployed on a clamped hub
     (the scenario's support is replaced by ``center-fixed``; the drives lock the hinges)."""
     from .model import build_model
-    from .modes import configuration, modes_at_opening
+    from .modes import STATIC_TIME, modes_at_opening, problem_at_opening
 
     model = build_model(scenario.updated({"support": "center-fixed"}))
     freq = modes_at_opening(model, None, count).frequency
-    problem = model.system.compile()
-    q = configuration(model, problem, np.asarray(model.fold_angles, float))
-    for latch in problem.latches:          # an elastic hinge's latch holds the deployed petal
-        latch.lock.active = True
-    K, _, G = linearized_matrices(problem, 1e6, q)
+    problem, q = problem_at_opening(model, np.asarray(model.fold_angles, float))
+    K, _, G = linearized_matrices(problem, STATIC_TIME, q)
     A = sp.bmat([[K, G.T], [G, None]], format="csc")
     fac = factorize(A)
     geo, system = model.geometry, model.system

@@ -43,6 +43,7 @@ class FdstModel:
     forward: np.ndarray                 # (8,) bool
     brackets: list = field(default_factory=list)   # BodyHandles of the petal-side hinge brackets
     elements: dict = field(default_factory=dict)
+    center_brackets: list = field(default_factory=list)   # BodyHandles of the center-side hinge brackets
 
 
 def build_geometry(sc: Scenario) -> MirrorGeometry:
@@ -105,21 +106,21 @@ def build_model(sc: Scenario) -> FdstModel:
         cmesh = cmesh.with_directions(np.array([np.cos(ref_angle), np.sin(ref_angle), 0.0]))
     c_el = KirchhoffShell(cmesh, center_lam, **shell)
     spacecraft, sat_offset = None, np.zeros(3)
-    modal_center = sc.center.method == "hcm"
+    hybrid_center = sc.center.method == "hcm"
 
     def add_spacecraft():
         M, zc, J, z_sat = spacecraft_inertia(sc, geo)
         return (system.add_rigid_body(M, J, (0.0, 0.0, zc), name="spacecraft"),
                 np.array([0.0, 0.0, z_sat - zc]))
-    if modal_center and sc.support == "free-floating":     # the modal center's frame: first
+    if hybrid_center and sc.support == "free-floating":     # the modal center's frame: first
         spacecraft, sat_offset = add_spacecraft()
-    if modal_center:
-        center = _modal_center(system, sc, geo, c_el, spacecraft, beta)
+    if hybrid_center:
+        center = _hybrid_center(system, sc, geo, c_el, spacecraft, beta)
     else:
         center = system.add_shell(c_el, damping=beta, name="C")
     elements = {"C": c_el}
     petal_lam = build_laminate(sc)
-    petals, joints, brackets = [], [], []
+    petals, joints, brackets, center_brackets = [], [], [], []
     fold = np.zeros(8)
     fwd = np.zeros(8, dtype=bool)
     for k, name in enumerate(PETALS):
@@ -135,23 +136,24 @@ def build_model(sc: Scenario) -> FdstModel:
             c = el.q_ref.reshape(-1, 3) @ R.T
             c[0::3] += t
             body = system.add_shell(el, q0=c.ravel(), damping=beta, name=name)
-        joint, bracket, body = _hinge(system, sc, geo, k, center, body, bool(fwd[k]), fold[k], R, t, name,
-                                      element=el, damping=beta)
+        joint, center_bracket, bracket, body = _hinge(system, sc, geo, k, center, body, bool(fwd[k]), fold[k], R,
+                                                      t, name, element=el, damping=beta)
         petals.append(body)
         joints.append(joint)
         brackets.append(bracket)
+        center_brackets.append(center_bracket)
         _add_drive(system, sc, joint, spec, fold[k])
-    if not modal_center:                       # (a modal center is clamped on its frame, the hub)
+    if not hybrid_center:                       # (a modal center is clamped on its frame, the hub)
         if sc.support == "center-fixed":
             system.fix(center, nodes=geo.hub_nodes, dofs="all", name="hub_clamp")
         else:
             spacecraft, sat_offset = add_spacecraft()
             system.attach(center, spacecraft, geo.hub_nodes, name="hub_bond")
     return FdstModel(sc, geo, system, center, petals, joints, spacecraft, sat_offset, fold, fwd,
-                     brackets, elements)
+                     brackets, elements, center_brackets)
 
 
-def _modal_center(system: System, sc: Scenario, geo: MirrorGeometry, element, spacecraft, damping):
+def _hybrid_center(system: System, sc: Scenario, geo: MirrorGeometry, element, spacecraft, damping):
     """The center mirror by the hybrid coordinate method: a modal body on the hub (a rigid hub
     held fixed when center-fixed, else the spacecraft it is part of), clamped on the hub circle,
     with the eight hinge brackets' edge segments as Craig-Bampton interfaces (markers)."""
@@ -162,7 +164,7 @@ def _modal_center(system: System, sc: Scenario, geo: MirrorGeometry, element, sp
         frame = spacecraft
     markers = [geo.hinge_edge_nodes(k)[0] for k in range(8)]
     try:
-        return system.add_modal_shell(frame, element, geo.hub_nodes, sc.hcm.n_modes, damping=damping,
+        return system.add_hybrid_shell(frame, element, geo.hub_nodes, sc.hcm.n_modes, damping=damping,
                                       name="C", markers=markers)
     except InputError as exc:
         raise InputError(f"hcm.{exc} on the center mirror's mesh; use fewer modes or a finer mesh") from None
@@ -180,8 +182,8 @@ def _hinge(system: System, sc: Scenario, geo: MirrorGeometry, k: int, center, pe
     the fold angle deployed), positive about the reversed fold axis, so that the library's joint
     angle, rate and torque are the opening angle, its rate and the drive's opening torque. A
     hybrid-coordinate petal (``petal`` None) is a modal body on the petal-side bracket, clamped
-    on the same nodes. Returns the joint handle, the petal-side bracket (the rigid frame of the
-    petal's root) and the petal's body handle."""
+    on the same nodes. Returns the joint handle, the center-side bracket, the petal-side bracket
+    (the rigid frame of the petal's root) and the petal's body handle."""
     nodes_c, nodes_p = geo.hinge_edge_nodes(k)
     P = geo.hinge_points(k)
     mid = P.mean(axis=0)
@@ -197,7 +199,7 @@ def _hinge(system: System, sc: Scenario, geo: MirrorGeometry, k: int, center, pe
     system.attach(center, bc, nodes_c, name=f"bond_C{k + 1}")
     if petal is None:
         try:
-            petal = system.add_modal_shell(bp, element, nodes_p, sc.hcm.n_modes, frame_reference=(mid, A),
+            petal = system.add_hybrid_shell(bp, element, nodes_p, sc.hcm.n_modes, frame_reference=(mid, A),
                                            damping=damping, name=name)
         except InputError as exc:
             raise InputError(f"hcm.{exc} on petal {name}'s mesh; use fewer modes or a finer mesh") from None
@@ -205,7 +207,7 @@ def _hinge(system: System, sc: Scenario, geo: MirrorGeometry, k: int, center, pe
         system.attach(petal, bp, nodes_p, name=f"bond_{name}")
     joint = system.add_revolute(bc, bp, point=P[0], axis=-geo.fold_axis(k, forward), initial_angle=0.0,
                                 name=f"hinge_{name}")
-    return joint, bp, petal
+    return joint, bc, bp, petal
 
 
 def _add_drive(system: System, sc: Scenario, joint, spec, theta0: float) -> None:

@@ -66,11 +66,11 @@ class ModalAnalysis:
         energies ``(k,)`` of the modes in sub-mirror ``i``."""
         obs = self.obs
         sl = obs.slices[i]
-        if i not in obs.modal:
+        if i not in obs.hybrid:
             phi = shapes[sl]
             energy = np.einsum("ik,ik->k", phi, self._mass[sl, sl] @ phi)
             return q[sl].reshape(-1, 3, 3)[:, 0], phi.reshape(-1, 3, 3, phi.shape[1])[:, 0], energy
-        b = obs.modal[i][0]
+        b = obs.hybrid[i][0]
         g = b.gdofs
         phi = shapes[g]
         energy = np.einsum("ik,ik->k", phi, b.mass_matrix(q[g]) @ phi)
@@ -107,7 +107,7 @@ def configuration(model, problem, opening) -> np.ndarray:
         Rh, th = geo.fold_transform(k, fwd, fold - float(opening[k]))
         T = Rh @ Rf.T
         d = th - T @ tf
-        if sysm._body(model.petals[k]).kind != "modal":    # a modal petal moves with its bracket
+        if model.petals[k].kind != "hybrid":    # a hybrid-coordinate petal moves with its bracket
             sl = sysm.coordinate_slice(model.petals[k])
             c = q[sl].reshape(-1, 3) @ T.T
             c[0::3] += d
@@ -127,14 +127,25 @@ def modes_at_opening(model, opening=None, count: int = 12) -> ModalState:
     opening = fold.copy() if deployed else np.asarray(opening, float)
     if opening.shape != (8,) or np.any(opening < 0.0) or np.any(opening > fold + 1e-12):
         raise InputError("opening: each petal's opening angle must lie in 0..its fold angle")
+    problem, q = problem_at_opening(model, opening)
+    return ModalAnalysis(model, problem)(STATIC_TIME, q, count=count, opening=opening)
+
+
+#: the time at which a state "at rest" is linearized: any spring release ramp is complete
+STATIC_TIME = 1e6
+
+
+def problem_at_opening(model, opening):
+    """A compiled problem and the coordinates of the stress-free mirror with the petals at
+    ``opening (8,)`` [rad], the constraints switched as the drives act there: a petal out of its
+    folded start no longer held, a latched petal locked at its deployed angle."""
     problem = model.system.compile()
     q = configuration(model, problem, opening)
-    for f in problem.releases:            # a petal out of its folded start is no longer held
-        f.hold.active = bool(abs(f.joint.angle(q[f.gdofs]).val[0] - f.joint.initial_angle) < 1e-9)
+    for f in problem.releases:
+        problem.set_active(f.hold, abs(f.joint.angle(q[f.gdofs]).val[0] - f.joint.initial_angle) < 1e-9)
     for f in problem.latches:
-        f.lock.active = bool(abs(f.joint.angle(q[f.gdofs]).val[0] - f.latch_at) < 1e-9)
-    t = 1e6                               # any spring release ramp is complete
-    return ModalAnalysis(model, problem)(t, q, count=count, opening=opening)
+        problem.set_active(f.lock, abs(f.joint.angle(q[f.gdofs]).val[0] - f.latch_at) < 1e-9)
+    return problem, q
 
 
 def modes(scenario, *, at_angle: float | None = None, deployed: bool = False, count: int | None = None,

@@ -1,5 +1,12 @@
-"""Floating-frame-of-reference bodies (the hybrid coordinate method): a shell's small elastic
-deformation in a few modes, carried by a rigid reference frame.
+"""Hybrid-coordinate bodies (the hybrid coordinate method, a floating frame of reference
+formulation): a shell's small elastic deformation in a few modes, carried by a rigid reference
+frame.
+
+Names: the library calls this body *hybrid* everywhere (this module, :class:`HybridBody`,
+:class:`~petalsim.mbs.hybrid_weld.HybridWeld`, :meth:`petalsim.mbs.System.add_hybrid_shell`,
+body kind ``"hybrid"``); a scenario selects it with ``method = "hcm"`` and configures it in its
+``[hcm]`` table (the *hybrid coordinate method* of the paper); the formulation is Shabana's floating frame of
+reference (FFRF). The coordinates the body adds are its *modal* coordinates ``eta``.
 
 The frame is an existing rigid body of the system (its own mass and inertia stay: a hinge
 bracket, a hub); the shell is clamped to it at ``interface`` nodes, so its modes are the
@@ -35,13 +42,16 @@ in ``eta``: no geometric stiffening, the method's known limit for large deformat
 """
 from __future__ import annotations
 
-import numpy as np
-import scipy.sparse as sp
-
 import logging
 
+import numpy as np
+import scipy.linalg as sla
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+
 from ..errors import InputError
-from .constraints import DenseConstraint
+from ..shell_model import ShellModel
+from ._hybrid_numba import hybrid_residual, hybrid_tangents
 from .rotation import G_matrix, quaternion_from_matrix, rotation_matrix
 
 log = logging.getLogger(__name__)
@@ -54,7 +64,8 @@ def _axial(Y: np.ndarray) -> np.ndarray:
 
 
 def _cross(a, b):
-    """Cross product of two 3-vectors (np.cross costs ~30 us of argument handling)."""
+    """Cross product of two 3-vectors (without np.cross's argument handling, which costs more
+    than the products for one pair)."""
     return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
 
 
@@ -72,24 +83,24 @@ def _skew(v):
     return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
 
 
-class ModalBody:
+class HybridBody:
     """A shell as a floating-frame body on a rigid ``frame`` (see module docstring).
 
     ``element``: the shell's element set on its *reference* mesh; ``q_frame_ref``: the frame's
     pose ``(R, p)`` in that reference configuration; ``q_shell_init``: the shell's initial ANCF
     coordinates (the frame moved rigidly with it, so that ``eta = 0`` at the start);
     ``interface``: the nodes clamped to the frame; ``n_modes``; ``damping`` beta [s];
-    ``markers``: node sets where rigid bodies attach (:class:`ModalWeld`), interfaces of a
+    ``markers``: node sets where rigid bodies attach
+    (:class:`~petalsim.mbs.hybrid_weld.HybridWeld`), interfaces of a
     Craig-Bampton basis: the normal modes are those with ``interface`` and every marker clamped,
     and each marker adds the six static constraint modes of a unit rigid motion of its nodes (the
     others free of load), so a marker's nodes move rigidly, as a bonded bracket makes them, and
     the static stiffness at each marker is the full shell's; the basis is then re-diagonalized
     (Ritz vectors, ``n_modes + 6 len(markers)`` modes)."""
 
-    kind = "modal"
+    kind = "hybrid"
 
     def __init__(self, name, frame, element, interface, n_modes, q_frame_ref, damping=0.0, markers=()):
-        from ..shell_model import ShellModel
         self.name = name
         self.frame = frame
         self.element = element
@@ -130,7 +141,6 @@ class ModalBody:
         else:
             self.omega2 = np.zeros(0)
             Phi = np.zeros((0, n_c, 3))
-        self.frequencies = np.sqrt(self.omega2) / (2 * np.pi)
         self.Phi = Phi
         Ms = sp.csr_matrix(element.scalar_mass_matrix)
         self.mass = float(t @ (Ms @ t))
@@ -232,10 +242,9 @@ class ModalBody:
 
     def residual(self, x, v, a) -> np.ndarray:
         """The residual at one state (:meth:`batch_residual`'s terms, compiled:
-        :mod:`petalsim.mbs._ffrf_numba`)."""
-        from ._ffrf_numba import modal_residual
+        :mod:`petalsim.mbs._hybrid_numba`)."""
         out = np.empty(7 + self.n)
-        modal_residual(np.ascontiguousarray(x, dtype=float), np.ascontiguousarray(v, dtype=float),
+        hybrid_residual(np.ascontiguousarray(x, dtype=float), np.ascontiguousarray(v, dtype=float),
                        np.ascontiguousarray(a, dtype=float), *self._kernel_args, out)
         return out
 
@@ -273,9 +282,8 @@ class ModalBody:
         n = 7 + self.n
         h, hv = self._fd_steps(v)
         if g is None or not np.any(g):                 # no gravity: the compiled differences
-            from ._ffrf_numba import modal_tangents
             K, C = np.empty((n, n)), np.empty((n, n))
-            modal_tangents(np.ascontiguousarray(x, dtype=float), np.ascontiguousarray(v, dtype=float),
+            hybrid_tangents(np.ascontiguousarray(x, dtype=float), np.ascontiguousarray(v, dtype=float),
                            np.ascontiguousarray(a, dtype=float), h, hv, *self._kernel_args, K, C)
             return K, C
         return self._batched_tangents(x, v, a, g, h, hv)
@@ -351,8 +359,6 @@ def _ritz_with_markers(element, interface, markers, modes):
     """Natural modes of the shell clamped on ``interface`` in the span of ``modes (n, n_dof)`` and
     the static shapes of a unit rigid motion (three translations, three rotations about the
     centroid) of each marker's nodes: ``(omega^2 (k,), shapes (k, n_dof))``, mass normalized."""
-    import scipy.linalg as sla
-    import scipy.sparse.linalg as spla
     q = np.asarray(element.q_ref, float).reshape(-1, 3, 3)       # node, (r, r_u, r_v), xyz
     _, K = element.internal_force_and_tangent(element.q_ref)
     K = sp.csr_matrix(K)
@@ -386,91 +392,6 @@ def _ritz_with_markers(element, interface, markers, modes):
     T = V[:, keep] / np.sqrt(d[keep])
     w2, Z = sla.eigh(T.T @ Kr @ T)
     return np.clip(w2, 0.0, None), (B.T @ (T @ Z)).T
-
-
-class ModalWeld(DenseConstraint):
-    """A rigid body welded to the marker of a modal body's node set (:meth:`ModalBody.marker_maps`):
-    the body's point at the marker and its axes follow the marker, whose position and small
-    rotation are linear in the modal coordinates and carried by the frame:
-
-        x_b + A_b s_b - [x_f + A_f (c + P eta)] = 0,
-        e_i(A_b) . (A_f (d_j + D_j eta)) = 0  for (i, j) = (1, 2), (2, 3), (3, 1),
-
-    ``d_j`` the body's initial axes in the frame, ``D_j = -[d_j x] Theta`` (the marker's small
-    rotation acting on them). A point of a rigid body rotated by Euler parameters is quadratic in
-    them (``A(p) s = p . T(s) p / 2``) and these terms are linear in ``eta``, so the equations'
-    first and second derivatives are closed-form (cf. RBE3/MarkerSuperElementRigid markers of
-    commercial and open FFRF codes)."""
-
-    kind = "modal_weld"
-
-    def __init__(self, name, modal, body, nodes):
-        from .rotation import rotate_hessian_tensor
-        super().__init__(name)
-        self.m = 6
-        fr = modal.frame
-        c, P, Theta = modal.marker_maps(nodes)
-        nm = modal.n
-        self.gdofs = np.r_[body.dofs(), fr.dofs(), modal.offset + np.arange(nm)].astype(np.int64)
-        self.length_rows = np.array([True] * 3 + [False] * 3)
-        self._set_dense_pattern()
-        Ab0, Af0 = rotation_matrix(body.p0), rotation_matrix(fr.p0)
-        s_b = Ab0.T @ (fr.r0 + Af0 @ c - body.r0)          # the marker in the body
-        d = (Af0.T @ Ab0).T                                 # rows: the body's axes in the frame
-        # the four carried vectors: the marker point, then the body's three axes in the frame
-        self.C = np.vstack([c, d])                                         # (4, 3)
-        self.L = np.stack([P] + [-_skew(dj) @ Theta for dj in d])          # (4, 3, n_m)
-        self.Te = np.stack([rotate_hessian_tensor(e) for e in np.eye(3)])  # (3, 3, 4, 4)
-        self.Tb = np.stack([rotate_hessian_tensor(v) for v in (s_b, *np.eye(3))])   # (4, 3, 4, 4)
-        self.n_loc = len(self.gdofs)
-        self._C_c, self._L_c = (np.ascontiguousarray(a, dtype=float) for a in (self.C, self.L))
-        self._Te_c, self._Tb_c = (np.ascontiguousarray(a, dtype=float) for a in (self.Te, self.Tb))
-
-    def jet(self, x, t, second):
-        """The six equations' values, Jacobian and (``second``) Hessians over the local
-        coordinates (body 0:7, frame 7:14, eta 14:), all four carried vectors of each side at once."""
-        from .jet import Jet
-        n = self.n_loc
-        if not second:                       # the residuals' path, compiled
-            from ._ffrf_numba import weld_first
-            val, jac = np.empty(6), np.empty((6, n))
-            weld_first(np.ascontiguousarray(x, dtype=float), self._C_c, self._L_c, self._Te_c,
-                       self._Tb_c, val, jac)
-            return Jet(val, jac, None, False)
-        pb, pf, eta = x[3:7], x[10:14], x[14:]
-        Jb = self.Tb @ pb                                       # (4, 3, 4): d(A_b s)/dp
-        vb = 0.5 * (Jb @ pb)
-        vb[0] += x[:3]
-        U = self.C + self.L @ eta                               # (4, 3)
-        Tu = np.einsum("vk,kabc->vabc", U, self.Te)             # (4, 3, 4, 4)
-        Jf = Tu @ pf
-        vf = 0.5 * (Jf @ pf)
-        vf[0] += x[7:10]
-        jb = np.zeros((4, 3, n))
-        jb[:, :, 3:7] = Jb
-        jb[0, :, :3] = np.eye(3)
-        jf = np.zeros((4, 3, n))
-        jf[:, :, 10:14] = Jf
-        jf[:, :, 14:] = np.einsum("ij,vjm->vim", rotation_matrix(pf), self.L)
-        jf[0, :, 7:10] = np.eye(3)
-        pairs = ((1, 2), (2, 3), (3, 1))
-        val = np.concatenate([vb[0] - vf[0], [vb[i] @ vf[j] for i, j in pairs]])
-        jac = np.vstack([jb[0] - jf[0]] + [vb[i] @ jf[j] + vf[j] @ jb[i] for i, j in pairs])
-        hess = None
-        if second:
-            hb = np.zeros((4, 3, n, n))
-            hb[:, :, 3:7, 3:7] = self.Tb
-            hf = np.zeros((4, 3, n, n))
-            hf[:, :, 10:14, 10:14] = Tu
-            cross = np.einsum("vkm,kabc,c->vabm", self.L, self.Te, pf)     # (4, 3, 4, n_m)
-            hf[:, :, 10:14, 14:] = cross
-            hf[:, :, 14:, 10:14] = np.swapaxes(cross, 2, 3)
-            hess = np.empty((6, n, n))
-            hess[:3] = hb[0] - hf[0]
-            for r, (i, j) in enumerate(pairs):
-                t_ = jb[i].T @ jf[j]
-                hess[3 + r] = t_ + t_.T + np.einsum("a,anm->nm", vb[i], hf[j]) + np.einsum("a,anm->nm", vf[j], hb[i])
-        return Jet(val, jac, hess, second)
 
 
 def frame_pose(R, A) -> np.ndarray:

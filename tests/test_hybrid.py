@@ -8,8 +8,10 @@ import pytest
 
 import petalsim as ps
 from petalsim.elements.kirchhoff import KirchhoffShell
+from petalsim.errors import InputError
 from petalsim.fdst.model import build_geometry, build_laminate
 from petalsim.mbs.modes import natural_modes
+from petalsim.mesh import rectangle
 from petalsim.shell_model import ShellModel
 
 #: Newton converged to round-off, so that two formulations of the same equations agree to 1e-10
@@ -46,8 +48,8 @@ def _modal_petal(n_modes, **options):
     el, nodes, P, A = petal(3, 4)
     s = ps.System(gravity=None)
     frame = s.add_rigid_body(2e-4, np.eye(3) * 1e-6, P.mean(axis=0), orientation=A)
-    s.add_modal_shell(frame, el, nodes, n_modes, **options)
-    return el, next(b for b in s._bodies if b.kind == "modal")
+    s.add_hybrid_shell(frame, el, nodes, n_modes, **options)
+    return el, next(b for b in s._bodies if b.kind == "hybrid")
 
 
 def test_inertial_forces_are_the_ancf_shells_projected():
@@ -134,7 +136,7 @@ def test_zero_modes_move_as_the_engines_rigid_body():
             body = s.add_rigid_body(mf + m, Jf + J_shell, com)
         else:
             body = s.add_rigid_body(mf, Jf, com)
-            s.add_modal_shell(body, el, nodes, 0)
+            s.add_hybrid_shell(body, el, nodes, 0)
         hinge = s.add_revolute(s.ground, body, point=P[0], axis=P[1] - P[0])
         s.add_torsional_spring_damper(hinge, 1.7, 0.01, target_angle=0.5)
         out = s.simulate(0.3, 1e-3, output_every=10, throw=True, newton=TIGHT)
@@ -149,7 +151,7 @@ def test_locked_frame_gives_the_clamped_shells_frequencies():
     el, nodes, P, A = petal()
     s = ps.System(gravity=None)
     frame = s.add_rigid_body(2e-4, np.eye(3) * 1e-6, P.mean(axis=0), orientation=A)
-    s.add_modal_shell(frame, el, nodes, 8)
+    s.add_hybrid_shell(frame, el, nodes, 8)
     hinge = s.add_revolute(s.ground, frame, point=P[0], axis=P[1] - P[0])
     s.add_servo(hinge, lambda t: 0.0, lambda t: 0.0, lambda t: 0.0)
     p = s.compile()
@@ -170,7 +172,7 @@ def test_flexible_swing_against_the_ancf_shell():
         s = ps.System(gravity=None)
         frame = s.add_rigid_body(2e-4, np.eye(3) * 1e-6, P.mean(axis=0), orientation=A)
         if modal:
-            s.add_modal_shell(frame, el, nodes, 12)
+            s.add_hybrid_shell(frame, el, nodes, 12)
         else:
             s.attach(s.add_shell(el), frame, nodes)
         hinge = s.add_revolute(s.ground, frame, point=P[0], axis=P[1] - P[0])
@@ -196,7 +198,7 @@ def test_gravity_on_a_modal_pendulum():
             body = s.add_rigid_body(1e-3 + m, np.eye(3) * 1e-5 + J_shell, com)
         else:
             body = s.add_rigid_body(1e-3, np.eye(3) * 1e-5, com)
-            s.add_modal_shell(body, el, nodes, 0)
+            s.add_hybrid_shell(body, el, nodes, 0)
         hinge = s.add_revolute(s.ground, body, point=P[0], axis=P[1] - P[0])
         out = s.simulate(0.3, 1e-3, output_every=10, throw=True, newton=TIGHT)
         angles.append(out.joint_angle(hinge))
@@ -250,7 +252,7 @@ def _center_with_bracket(modal, n_modes=12, torque=0.05):
     br = s.add_rigid_body(m, np.eye(3) * m * L ** 2 / 12, P.mean(axis=0),
                           orientation=np.column_stack([ex, np.cross(ez, ex), ez]), name="bracket")
     if modal:
-        c = s.add_modal_shell(hub, el, geo.hub_nodes, n_modes, damping=1e-4, markers=[seg], name="C")
+        c = s.add_hybrid_shell(hub, el, geo.hub_nodes, n_modes, damping=1e-4, markers=[seg], name="C")
     else:
         c = s.add_shell(el, damping=1e-4, name="C")
         s.attach(c, hub, geo.hub_nodes)
@@ -260,9 +262,9 @@ def _center_with_bracket(modal, n_modes=12, torque=0.05):
 
 
 def test_modal_weld_derivatives_match_finite_differences():
-    from petalsim.mbs.ffrf import ModalWeld
+    from petalsim.mbs.hybrid_weld import HybridWeld
     s, br, _ = _center_with_bracket(True, n_modes=4)
-    weld = next(c for c in s._constraints if isinstance(c, ModalWeld))
+    weld = next(c for c in s._constraints if isinstance(c, HybridWeld))
     rng = np.random.default_rng(3)
     x = np.zeros(len(weld.gdofs))
     x[:7] = s._body(br).q0()
@@ -324,3 +326,16 @@ def test_telescope_center_by_hybrid_coordinates_matches_the_ancf_center():
         a, b = (float(np.abs(ds[name].sel(**sel)).max()) for ds in runs)
         assert b == pytest.approx(a, rel=5e-3), name
     np.testing.assert_allclose(freqs[1][6:], freqs[0][6:], rtol=5e-3)
+
+
+def test_hybrid_body_of_a_handle():
+    """System.hybrid_body gives the body behind an add_hybrid_shell handle (its kind "hybrid"),
+    and names the argument for any other body."""
+    s = ps.System(gravity=None)
+    mesh = rectangle(0.4, 0.2, 2, 1)
+    el = ps.KirchhoffShell(mesh, ps.Laminate.isotropic(70e9, 0.3, 2700.0, 2e-3))
+    frame = s.add_rigid_body(0.1, np.eye(3) * 1e-4, (0.0, 0.0, 0.0))
+    h = s.add_hybrid_shell(frame, el, mesh.node_sets["u0"], 2)
+    assert h.kind == "hybrid" and s.hybrid_body(h).n == 2
+    with pytest.raises(InputError, match="^body: expected a hybrid-coordinate body, got a rigid body$"):
+        s.hybrid_body(frame)
