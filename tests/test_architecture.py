@@ -19,11 +19,8 @@ SRC = Path(petalsim.__file__).resolve().parent
 ROOT = SRC.parent.parent
 TIMEOUT = 300          # [s] for each child interpreter (a hung child fails instead of blocking CI)
 
-#: module pairs (importer, imported) of cycles inside mbs/, whose split is the work of that
-#: package; each pair breaks one cycle. Empty once they are cut.
-ALLOWED_EDGES = {
-    ("petalsim.mbs.system", "petalsim.mbs.results"),
-}
+#: module pairs (importer, imported) allowed to close a cycle, each with the reason; none today
+ALLOWED_EDGES: set[tuple[str, str]] = set()
 
 
 def module_names() -> dict[str, Path]:
