@@ -18,7 +18,7 @@ import numpy as np
 from petalsim.fdst.deployed import deployed_stiffness
 from petalsim.fdst.presets import get_preset
 from petalsim.fdst.refine import refine
-from petalsim.verify.convergence import richardson
+from petalsim.fdst.convergence import richardson
 
 
 def main(argv=None):
