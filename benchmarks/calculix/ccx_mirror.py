@@ -43,14 +43,18 @@ class MirrorSpec:
     ply_angles: tuple[float, ...]    # [rad], one per ply, from each sub-mirror's reference
 
     @classmethod
-    def from_scenario(cls, sc: Scenario | None = None, shear_factor: float = 1.0) -> "MirrorSpec":
+    def from_scenario(cls, sc: Scenario | None = None, shear_factor: float = 1.0,
+                      thickness_poisson: bool = True) -> "MirrorSpec":
         """The scenario's mirror; ``shear_factor`` multiplies G13 and G23. The out-of-plane
         constants CalculiX's 3D expansion needs are those of a transversely isotropic ply:
-        ``E3 = E2``, ``nu13 = nu12`` and ``nu23 = E2 / (2 G23) - 1`` (of the unscaled G23)."""
+        ``E3 = E2``, ``nu13 = nu12`` and ``nu23 = E2 / (2 G23) - 1`` (of the unscaled G23);
+        without ``thickness_poisson`` nu13 = nu23 = 0, so that the in-plane response does not
+        depend on the through-thickness stress (plane stress whatever the expansion does)."""
         sc = sc or Scenario()
         g, lam = sc.geometry, sc.laminate
         p = lam.ply_material()
-        ply = dict(E1=p.E1, E2=p.E2, E3=p.E2, nu12=p.nu12, nu13=p.nu12, nu23=p.E2 / (2.0 * p.G23) - 1.0,
+        nu13, nu23 = (p.nu12, p.E2 / (2.0 * p.G23) - 1.0) if thickness_poisson else (0.0, 0.0)
+        ply = dict(E1=p.E1, E2=p.E2, E3=p.E2, nu12=p.nu12, nu13=nu13, nu23=nu23,
                    G12=p.G12, G13=shear_factor * p.G13, G23=shear_factor * p.G23, density=p.density)
         return cls(g.focal_length, g.aperture_radius, 0.5 * g.center_circumdiameter, g.hub_radius,
                    tuple(g.hinge_fractions), ply, lam.ply_thickness, tuple(lam.angles))

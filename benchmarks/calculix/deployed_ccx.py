@@ -84,14 +84,16 @@ def main(argv=None) -> int:
     ap.add_argument("--shear-factor", type=float, nargs="+", default=[1.0, 100.0])
     ap.add_argument("--element", choices=("S8R", "S8"), default="S8R")
     ap.add_argument("--per-ply", action="store_true", help="one composite layer per ply (else one per run of equal angles)")
+    ap.add_argument("--no-thickness-poisson", action="store_true", help="nu13 = nu23 = 0 (see MirrorSpec.from_scenario)")
     ap.add_argument("--modes", type=int, default=8)
     ap.add_argument("--work", default="/tmp/ccx-deployed")
     ap.add_argument("--json", default=str(HERE.parent / "results" / "calculix_deployed.json"))
     a = ap.parse_args(argv)
-    results = dict(element=a.element, layers="per ply" if a.per_ply else "merged", cases=[])
+    results = dict(element=a.element, layers="per ply" if a.per_ply else "merged",
+                   thickness_poisson=not a.no_thickness_poisson, cases=[])
     for factor in a.shear_factor:
-        spec = MirrorSpec.from_scenario(shear_factor=factor)
-        tag = f"{a.element}_G{factor:g}{'_plies' if a.per_ply else ''}"
+        spec = MirrorSpec.from_scenario(shear_factor=factor, thickness_poisson=not a.no_thickness_poisson)
+        tag = f"{a.element}_G{factor:g}{'_plies' if a.per_ply else ''}{'_nu0' if a.no_thickness_poisson else ''}"
         rows = []
         for level in a.levels:
             rows.append(solve_level(pathlib.Path(a.work), spec, level, a.element, a.per_ply, a.modes, tag))

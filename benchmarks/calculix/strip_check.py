@@ -1,11 +1,13 @@
 """Does a CalculiX *RIGID BODY clamp a shell edge? A flat cantilever strip against beam theory.
 
 The strip (S8R, isotropic, nu = 0 so that a strip is a beam) carries 1 N along z spread over its
-free end and is held at x = 0 in three ways: every shell dof fixed (*BOUNDARY 1-6), a rigid body
+free end and is held at x = 0 in four ways: every shell dof fixed (*BOUNDARY 1-6), a rigid body
 of the edge nodes (NSET) and a rigid body of the first column of elements (ELSET), each rigid
-body's reference and rotation nodes fixed. Beam theory with transverse shear gives the mean tip
+body's reference and rotation nodes fixed, and by the mirror's hinge bracket: a stiff B32R beam
+through the edge nodes, held at one end node. Beam theory with transverse shear gives the mean tip
 deflection ``P L^3 / (3 E I) + P L / (k G A)``, ``k = 5/6``; the element-column rigid body
-clamps at ``x = dx`` (the column width), so its reference is that of a beam ``L - dx`` long.
+would clamp at ``x = dx`` (the column width) if it held the fibres there, so its reference is
+a beam ``L - dx`` long; the edge-node rigid body holds positions only, a hinge (a mechanism).
 
     python benchmarks/calculix/strip_check.py [--work DIR]
 """
@@ -14,13 +16,13 @@ from __future__ import annotations
 import argparse
 import json
 import pathlib
-import subprocess
 import sys
 
 import numpy as np
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
-from ccx_mirror import lines, number_nodes, s8_elements  # noqa: E402
+from ccx_mirror import BRACKET_SIDE, BRACKET_STIFFNESS, lines, number_nodes, s8_elements  # noqa: E402
+from run_ccx import parse_displacements, run_ccx  # noqa: E402
 
 LENGTH, WIDTH, THICKNESS = 0.2, 0.02, 2e-3     # [m]
 YOUNG = 70e9                                  # [Pa], nu = 0
@@ -34,14 +36,13 @@ def beam_deflection(length: float) -> float:
     return length ** 3 / (3.0 * YOUNG * inertia) + length / shear
 
 
-def rotation_equations(nodes, rot: int) -> list[str]:
-    """*EQUATION: each shell node's rotations (dofs 4-6) equal to the rigid body's rotation
-    (its ROT NODE's dofs 1-3)."""
-    out = ["*EQUATION"]
-    for n in nodes:
-        for d in range(3):
-            out += ["2", f"{n}, {4 + d}, 1.0, {rot}, {1 + d}, -1.0"]
-    return out
+def bracket_beam(nodes, first_element: int) -> list[str]:
+    """The mirror's hinge bracket (:func:`ccx_mirror.bracket_cards`) along ``nodes``."""
+    out = ["*ELEMENT, TYPE=B32R, ELSET=BRACKET"]
+    out += [f"{first_element + i // 2}, {nodes[i]}, {nodes[i + 1]}, {nodes[i + 2]}" for i in range(0, len(nodes) - 2, 2)]
+    return out + ["*MATERIAL, NAME=BRACKET", "*ELASTIC", f"{BRACKET_STIFFNESS:.13g}, 0", "*DENSITY", "1e-06",
+                  "*BEAM SECTION, ELSET=BRACKET, MATERIAL=BRACKET, SECTION=RECT",
+                  f"{BRACKET_SIDE:.13g}, {BRACKET_SIDE:.13g}", "0, 0, 1"]
 
 
 def strip_deck(clamp: str) -> tuple[str, np.ndarray, np.ndarray]:
@@ -61,12 +62,12 @@ def strip_deck(clamp: str) -> tuple[str, np.ndarray, np.ndarray]:
     out += ["*ELSET, ELSET=FIRST"] + lines(first_column)
     if clamp == "boundary":
         out += ["*BOUNDARY", "ROOT, 1, 6"]
+    elif clamp == "bracket":
+        out += bracket_beam(root, len(elements) + 1) + ["*BOUNDARY", f"{root[0]}, 1, 6"]
     else:
         target = "ELSET=FIRST" if clamp == "rigid-elements" else "NSET=ROOT"
         out += ["*NODE", f"{ref}, 0, 0, 0", f"{rot}, 0, 0, 0",
                 f"*RIGID BODY, {target}, REF NODE={ref}, ROT NODE={rot}", "*BOUNDARY", f"{ref}, 1, 3", f"{rot}, 1, 3"]
-        if clamp == "rigid-rotations":
-            out += rotation_equations(root, rot)
     tip = ids[-1][ids[-1] > 0]
     share = np.zeros(len(tip))
     for e in range(N_Y):                     # consistent end load of a quadratic edge: 1/6, 4/6, 1/6
@@ -80,7 +81,6 @@ def strip_deck(clamp: str) -> tuple[str, np.ndarray, np.ndarray]:
 
 def run_strip(work: pathlib.Path, clamp: str) -> float:
     """Mean tip deflection [m] (load-weighted) computed by ccx."""
-    from run_ccx import run_ccx, parse_displacements
     text, tip, share = strip_deck(clamp)
     dat = run_ccx(work, f"strip_{clamp}", text)
     u = parse_displacements(dat)[0]
@@ -95,7 +95,7 @@ def main(argv=None) -> int:
     dx = LENGTH / N_X
     refs = {"boundary": beam_deflection(LENGTH), "rigid-nodes": beam_deflection(LENGTH),
             "rigid-elements": beam_deflection(LENGTH - dx),
-            "rigid-rotations": beam_deflection(LENGTH)}
+            "bracket": beam_deflection(LENGTH)}
     rows = {}
     for clamp, ref in refs.items():
         w = run_strip(work, clamp)
