@@ -119,3 +119,28 @@ def test_level1_reproduces_the_recorded_reference(spec, tmp_path):
     np.testing.assert_allclose(row["frequency_hz"], ref["frequency_hz"], rtol=1e-5)
     for q, w in ref["deflection_m_per_n"].items():
         assert row["deflection_m_per_n"][q] == pytest.approx(w, rel=1e-5)
+
+
+def compliance(p: dict) -> np.ndarray:
+    """Orthotropic 3D compliance (Voigt 11, 22, 33, 23, 13, 12) of engineering constants,
+    ``nu_ij`` the contraction along j under a stress along i (CalculiX's convention)."""
+    E = np.array([p["E1"], p["E2"], p["E3"]])
+    nu = {(0, 1): p["nu12"], (0, 2): p["nu13"], (1, 2): p["nu23"]}
+    S = np.zeros((6, 6))
+    S[range(3), range(3)] = 1.0 / E
+    for (i, j), v in nu.items():
+        S[i, j] = S[j, i] = -v / E[i]
+    S[3, 3], S[4, 4], S[5, 5] = 1.0 / p["G23"], 1.0 / p["G13"], 1.0 / p["G12"]
+    return S
+
+
+def test_turned_ply_is_the_ply_turned_90_degrees(spec):
+    S = compliance(spec.ply)
+    swap = [1, 0, 2, 4, 3, 5]              # axes 1 <-> 2: 23 <-> 13, 12 stays
+    np.testing.assert_allclose(compliance(ccx_mirror.turned_ply(spec.ply)), S[np.ix_(swap, swap)], rtol=1e-12)
+
+
+def test_global_frames_deck(spec):
+    deck, parts, _ = ccx_mirror.mirror_deck(spec, ccx_mirror.MeshLevel(1), frames="global", merge_plies=True)
+    assert deck.count("*SHELL SECTION") == 9 and "SYSTEM=CYLINDRICAL" in deck
+    assert deck.count(",, PLY90, CYLINDER") == 8                         # merged plies: one layer

@@ -2,7 +2,7 @@
 
 An independent finite-element model of the deployed, center-fixed mirror with locked hinges:
 CalculiX's own 8-node shells (S8R, or S8 with a single equivalent layer), its composite shell
-section, its orientations and its rigid bodies. Only the plan-view coordinates of the octagon
+section, its orientations and its beam-shell knots (the locked hinges). Only the plan-view coordinates of the octagon
 come from petalsim (:func:`petalsim.fdst.mesh.octagon_vertex`); every parameter is a default of
 :class:`petalsim.fdst.scenario.Scenario` (see ``docs/model.md``).
 
@@ -20,6 +20,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from petalsim.errors import InputError
 from petalsim.fdst.mesh import octagon_vertex
 from petalsim.fdst.scenario import Scenario
 
@@ -115,11 +116,6 @@ class ShellPart:
     elements: np.ndarray = field(default=None)
     reference: str = "x"          # "meridian" (petals) or "x" (center): the 0-degree direction
     periodic: bool = False        # the center's O-grid closes in u
-
-    def nodes(self, mask: np.ndarray) -> np.ndarray:
-        """Node ids where ``mask (nu, nv)`` is True (skipping the unused grid points)."""
-        ids = self.ids[mask]
-        return ids[ids > 0]
 
 
 def petal_grid(spec: MirrorSpec, k: int, u: np.ndarray, v: np.ndarray) -> np.ndarray:
@@ -240,7 +236,7 @@ def q0_node(parts: list[ShellPart], level: MeshLevel) -> int:
 
 def jq0_node(parts: list[ShellPart], level: MeshLevel) -> int:
     """The center's edge-0 midpoint JQ0 (on the +x axis at the octagon's apothem)."""
-    return int(parts[0].ids[center_edge_rows(level, 0, slice(quarter_index(level, 2), None))[0], -1])
+    return int(parts[0].ids[quarter_index(level, 2), -1])        # edge 0 starts at row 0
 
 
 def node_table(parts: list[ShellPart]) -> tuple[np.ndarray, np.ndarray]:
@@ -353,7 +349,7 @@ def section_cards(spec: MirrorSpec, parts: list[ShellPart], element_type: str,
     plies must then share one angle)."""
     angles = sorted(set(spec.ply_angles))
     if element_type != "S8R" and len(angles) > 1:
-        raise ValueError("element_type: S8 takes one homogeneous layer; the plies have several angles")
+        raise InputError("element_type: S8 takes one homogeneous layer; the plies have several angles (use S8R)")
     out, first = [], 1
     for part in parts:
         frames = [fibre_frames(spec, part, a) for a in angles]
@@ -371,6 +367,33 @@ def section_cards(spec: MirrorSpec, parts: list[ShellPart], element_type: str,
                 out += [f"*SHELL SECTION, ELSET=S{eid}, MATERIAL=PLY, ORIENTATION=OR{eid}_0",
                         f"{spec.ply_thickness * len(spec.ply_angles):.9g}"]
         first += len(part.elements)
+    return out
+
+
+def turned_ply(ply: dict) -> dict:
+    """The ply's constants in axes turned 90 degrees about its normal (1 <-> 2): a 90-degree
+    ply in its reference frame (``nu21 = nu12 E2 / E1``; 3 stays the normal)."""
+    p = ply
+    return dict(E1=p["E2"], E2=p["E1"], E3=p["E3"], nu12=p["nu12"] * p["E2"] / p["E1"], nu13=p["nu23"],
+                nu23=p["nu13"], G12=p["G12"], G13=p["G23"], G23=p["G13"], density=p["density"])
+
+
+def global_frame_cards(spec: MirrorSpec, parts: list[ShellPart], merge_plies: bool = False) -> list[str]:
+    """The plies in two global systems: petals in a cylindrical *ORIENTATION about z (X'
+    radial, Y' the hoop), the center in the global axes, each ply the 90-degree ply
+    (:func:`turned_ply`, fibres along Y'). X' and Z' are not the surface's meridian and
+    normal (the surface slopes up to atan(1/4)): exact only for a ply transversely isotropic
+    about its fibres (G12 = G13, G23 = E2 / (2 (1 + nu23))) whose fibres lie in the surface
+    (the hoop does; the center's y axis does only on the x axis)."""
+    if any(abs(a - np.pi / 2) > 1e-12 for a in spec.ply_angles):
+        raise InputError("laminate.ply_angles: the global frames take 90-degree plies only")
+    out = material_card("PLY90", turned_ply(spec.ply))
+    out += ["*ORIENTATION, NAME=CYLINDER, SYSTEM=CYLINDRICAL", "0, 0, 0, 0, 0, 1",
+            "*ORIENTATION, NAME=GLOBAL, SYSTEM=RECTANGULAR", "1, 0, 0, 0, 1, 0"]
+    for part in parts:
+        frame = "CYLINDER" if part.reference == "meridian" else "GLOBAL"
+        out.append(f"*SHELL SECTION, ELSET=E{part.name}, COMPOSITE")
+        out += [f"{t:.9g},, PLY90, {frame}" for t, _ in layers(spec, merge_plies)]
     return out
 
 
@@ -418,7 +441,6 @@ class LoadCase:
 def load_cases(parts: list[ShellPart], level: MeshLevel) -> list[LoadCase]:
     """1 N along +z at Q0 and at JQ0, each as a point load and spread over a disk."""
     q0, jq0 = q0_node(parts, level), jq0_node(parts, level)
-    _, xyz = node_table(parts)
     where = {int(i): x for i, x in zip(*node_table(parts))}
     return [LoadCase("Q0 point", {q0: 1.0}), LoadCase("Q0 patch", patch_forces(parts[1], where[q0])),
             LoadCase("JQ0 point", {jq0: 1.0}), LoadCase("JQ0 patch", patch_forces(parts[0], where[jq0]))]
@@ -435,8 +457,9 @@ def step_cards(cases: list[LoadCase], n_modes: int) -> list[str]:
 
 
 def mirror_deck(spec: MirrorSpec, level: MeshLevel, element_type: str = "S8R", n_modes: int = 8,
-                merge_plies: bool = False) -> tuple[str, list[ShellPart], list[LoadCase]]:
-    """The mirror's input deck (text), its parts and its load cases."""
+                merge_plies: bool = False, frames: str = "tangent") -> tuple[str, list[ShellPart], list[LoadCase]]:
+    """The mirror's input deck (text), its parts and its load cases; ``frames`` "tangent"
+    (:func:`section_cards`) or "global" (:func:`global_frame_cards`, S8R)."""
     parts = build_parts(spec, level)
     cases = load_cases(parts, level)
     watch = sorted({n for c in cases for n in c.forces})
@@ -446,5 +469,7 @@ def mirror_deck(spec: MirrorSpec, level: MeshLevel, element_type: str = "S8R", n
             + bracket_cards(parts, level, 1 + sum(len(p.elements) for p in parts))
             + ["*NSET, NSET=HUB"] + lines(hub[hub > 0]) + ["*NSET, NSET=WATCH"] + lines(watch)
             + ["*BOUNDARY", "HUB, 1, 6"] + material_card("PLY", spec.ply)
-            + section_cards(spec, parts, element_type, merge_plies) + step_cards(cases, n_modes))
+            + (section_cards(spec, parts, element_type, merge_plies) if frames == "tangent"
+               else global_frame_cards(spec, parts, merge_plies))
+            + step_cards(cases, n_modes))
     return "\n".join(deck) + "\n", parts, cases

@@ -10,9 +10,22 @@ import subprocess
 FLOAT = r"[-+]?\d*\.\d+(?:[eE][-+]?\d+)?"
 
 
-def run_ccx(work: pathlib.Path, job: str, deck: str, threads: int = 1) -> str:
-    """Writes ``work/job.inp``, runs ``ccx -i job`` there and returns the ``.dat`` text;
-    ``RuntimeError`` with the log's last lines if ccx fails."""
+def finished(work: pathlib.Path, job: str, deck: str) -> bool:
+    """Whether ``work/job`` holds a completed run of exactly ``deck`` (ccx ends a complete
+    ``.frd`` file with the line 9999)."""
+    inp, frd = work / f"{job}.inp", work / f"{job}.frd"
+    if not (inp.exists() and frd.exists() and inp.read_text() == deck):
+        return False
+    tail = frd.read_bytes()[-64:].decode(errors="replace").split()
+    return bool(tail) and tail[-1] == "9999"
+
+
+def run_ccx(work: pathlib.Path, job: str, deck: str, threads: int = 1, reuse: bool = False) -> str:
+    """Writes ``work/job.inp``, runs ``ccx -i job`` there and returns the ``.dat`` text (with
+    ``reuse``, a completed run of the same deck is read instead); ``RuntimeError`` with the
+    log's last lines if ccx fails."""
+    if reuse and finished(work, job, deck):
+        return (work / f"{job}.dat").read_text()
     exe = shutil.which("ccx")
     if exe is None:
         raise RuntimeError("ccx not found: apt-get install calculix-ccx")
@@ -42,3 +55,10 @@ def parse_displacements(dat: str) -> list[dict[int, tuple[float, float, float]]]
         rows = re.findall(rf"^\s+(\d+)\s+({FLOAT})\s+({FLOAT})\s+({FLOAT})\s*$", block.split("\n\n\n")[0], re.M)
         out.append({int(n): (float(x), float(y), float(z)) for n, x, y, z in rows})
     return out
+
+
+def ccx_seconds(work: pathlib.Path, job: str) -> float | None:
+    """The run's own "Total CalculiX Time" [s] from its log (None if not recorded)."""
+    log = work / f"{job}.log"
+    found = re.findall(rf"Total CalculiX Time:\s*({FLOAT})", log.read_text()) if log.exists() else []
+    return float(found[-1]) if found else None
