@@ -382,9 +382,8 @@ def global_frame_cards(spec: MirrorSpec, parts: list[ShellPart], merge_plies: bo
     """The plies in two global systems: petals in a cylindrical *ORIENTATION about z (X'
     radial, Y' the hoop), the center in the global axes, each ply the 90-degree ply
     (:func:`turned_ply`, fibres along Y'). X' and Z' are not the surface's meridian and
-    normal (the surface slopes up to atan(1/4)): exact only for a ply transversely isotropic
-    about its fibres (G12 = G13, G23 = E2 / (2 (1 + nu23))) whose fibres lie in the surface
-    (the hoop does; the center's y axis does only on the x axis)."""
+    normal (the surface slopes up to atan(1/4)); CalculiX refers them to the shell, so these
+    decks give the results of the tangent frames (:func:`section_cards`, benchmarks/README.md)."""
     if any(abs(a - np.pi / 2) > 1e-12 for a in spec.ply_angles):
         raise InputError("laminate.ply_angles: the global frames take 90-degree plies only")
     out = material_card("PLY90", turned_ply(spec.ply))

@@ -7,7 +7,8 @@ load spread over a 5 mm disk; with three levels, the observed order and the Rich
 estimate. ``--shear-factor 100`` raises G13 and G23 100-fold (isolates transverse shear).
 
     python benchmarks/calculix/deployed_ccx.py [--levels 1 2 3] [--shear-factor 1 100]
-        [--element S8R|S8] [--per-ply] [--work DIR] [--json FILE]
+        [--element S8R|S8] [--per-ply] [--frames tangent|global] [--no-thickness-poisson]
+        [--work DIR] [--reuse] [--append] [--json FILE]
 """
 from __future__ import annotations
 
