@@ -16,7 +16,7 @@ node on the paraboloid ``z = r^2 / (4 f)``. Level ``L`` halves every parameter s
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -107,13 +107,14 @@ def with_midpoints(t: np.ndarray) -> np.ndarray:
 # ---------------------------------------------------------------------------------------- meshes
 @dataclass
 class ShellPart:
-    """One sub-mirror: node grid ``(nu, nv, 3)`` (``(odd, odd)`` entries unused), node ids of
-    the same shape (0 = no node) and the S8 connectivity ``(n_elements, 8)``."""
+    """One sub-mirror: point grid ``(nu, nv, 3)`` (the ``(odd, odd)`` points are element
+    centres, not nodes), node ids of the same shape (0 = no node) and the S8 connectivity
+    ``(n_elements, 8)``."""
 
     name: str
     xyz: np.ndarray
     ids: np.ndarray
-    elements: np.ndarray = field(default=None)
+    elements: np.ndarray | None = None
     reference: str = "x"          # "meridian" (petals) or "x" (center): the 0-degree direction
     periodic: bool = False        # the center's O-grid closes in u
 
@@ -298,7 +299,7 @@ def patch_forces(part: ShellPart, centre: np.ndarray, radius: float = PATCH_RADI
 # ---------------------------------------------------------------------------------------- the deck
 def fibre_frames(spec: MirrorSpec, part: ShellPart, angle: float) -> tuple[np.ndarray, np.ndarray]:
     """Per element: the fibre direction ``(n, 3)`` of a ply at ``angle`` [rad] and the in-plane
-    direction 90 degrees from it, at the element's centre (the grid's unused (odd, odd) point):
+    direction 90 degrees from it, at the element's centre (the grid's (odd, odd) point):
     the reference direction (meridian or x) projected on the tangent plane, turned by ``angle``
     about the upward normal."""
     centres = part.xyz[1::2, 1::2].reshape(-1, 3)
