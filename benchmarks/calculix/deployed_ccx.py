@@ -22,7 +22,7 @@ HERE = pathlib.Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
 from ccx_mirror import MeshLevel, MirrorSpec, mirror_deck  # noqa: E402
 from run_ccx import ccx_seconds, parse_displacements, parse_frequencies, run_ccx  # noqa: E402
-from petalsim.verify.convergence import richardson  # noqa: E402
+from petalsim.fdst.convergence import richardson  # noqa: E402
 
 QUANTITIES = ("Q0 point", "Q0 patch", "JQ0 point", "JQ0 patch")
 
