@@ -26,6 +26,7 @@ import pytest
 
 import petalsim as ps
 from petalsim.cli import main
+from waits import STARTUP
 
 FOLD = math.radians(2.0)          # fold angle of A1 [rad]
 DURATION = 0.06                   # cycloidal servo time [s]
@@ -98,7 +99,8 @@ def _seconds(text):
 
 
 def test_version_in_a_subprocess():
-    proc = subprocess.run([sys.executable, "-m", "petalsim", "--version"], capture_output=True, text=True)
+    proc = subprocess.run([sys.executable, "-m", "petalsim", "--version"], capture_output=True, text=True,
+                          timeout=STARTUP)
     assert proc.returncode == 0, proc.stderr
     assert ps.__version__ in proc.stdout
     assert proc.stdout == f"petalsim {ps.__version__}\n"

@@ -13,7 +13,6 @@ import signal
 import subprocess
 import sys
 import textwrap
-import time
 import types
 import xml.etree.ElementTree as ET
 from pathlib import Path
@@ -26,6 +25,7 @@ import xarray as xr
 from petalsim import cli
 from petalsim.fdst.presets import PRESETS
 from petalsim.fdst.scenario import load_scenario
+from waits import LineReader, stop, wait_exit, wait_until
 
 FAKE_BACKEND = textwrap.dedent('''
     import os, signal, time
@@ -188,18 +188,20 @@ def test_ctrl_c_in_a_real_process(tmp_path):
         sys.exit(cli.main(sys.argv[1:]))
     '''))
     out = tmp_path / "o"
-    proc = subprocess.Popen([sys.executable, str(script), "run", "--preset", "servo", "--out", str(out),
-                             "--t-end", "100"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    with open(tmp_path / "stderr.txt", "w") as err_file:
+        proc = subprocess.Popen([sys.executable, str(script), "run", "--preset", "servo", "--out", str(out),
+                                 "--t-end", "100"], stdout=subprocess.PIPE, stderr=err_file, text=True)
     try:
-        assert proc.stdout.readline().startswith("petalsim run: servo")
-        while not (out / "results.nc").exists():           # a frame or two written
-            time.sleep(0.05)
-        time.sleep(0.5)
+        lines = LineReader(proc.stdout)
+        lines.wait_for(lambda ln: ln.startswith("petalsim run: servo"), "first line")
+        wait_until(lambda: (out / "results.nc").exists(), "results.nc", proc)   # a frame written
         proc.send_signal(signal.SIGINT)
-        stdout, stderr = proc.communicate()
+        rc = wait_exit(proc)
+        stdout = lines.rest()
     finally:
-        proc.kill()
-    assert proc.returncode == 130, stderr
+        stop([proc])
+    stderr = (tmp_path / "stderr.txt").read_text()
+    assert rc == 130, stderr
     assert "petalsim: interrupted" in stdout
     ds = xr.open_dataset(out / "results.nc", engine="h5netcdf")
     assert ds.attrs["status"] == "interrupted" and ds.sizes["time"] > 0

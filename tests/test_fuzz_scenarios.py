@@ -35,8 +35,8 @@ aperture: now refused at validation, and any mesh the element cannot take refuse
 anything is written), and unknown keys holding a line break other than newline (the error
 spanned several lines). The valid draws now cover those regions too.
 Counts (derandomized, the same files every run): 520 valid, 150 broken for each of the 8 kinds
-of break and 20 for each of the 19 contradictions: 2100 files; a module-level counter is
-checked by the last test (>= 2000 in all, >= 100 built). ~40 s on a busy 2-core machine.
+of break and 20 for each of the 19 contradictions: 2100 files; each fuzz test counts the cases
+it ran and asserts its own minimum (>= 2000 in all, >= 100 built).
 """
 from __future__ import annotations
 
@@ -812,7 +812,6 @@ def contradiction(draw, doc, sc, c):
 
 
 # ---- the checks ------------------------------------------------------------------------------
-COUNTS: collections.Counter = collections.Counter()
 BUILD_EVERY = 5
 N_VALID, N_BROKEN, N_CONTRADICTING = 520, 150, 20   # per category / kind
 FUZZ = settings(deadline=None, derandomize=True, database=None, print_blob=True,
@@ -832,9 +831,9 @@ def _cli(*argv):
     return rc, out.getvalue(), err.getvalue()
 
 
-def _case_dir(workdir, kind):
+def _case_dir(workdir, kind, counts):
     """The test's folder, emptied (one folder for all its cases: cheaper than one each)."""
-    COUNTS[kind] += 1
+    counts[kind] += 1
     d = workdir / kind
     d.mkdir(exist_ok=True)
     for p in d.iterdir():
@@ -859,11 +858,19 @@ def check_model(sc):
     assert violation <= 1e-9, violation          # reference 0: the folded start is consistent
 
 
+def cases_run(given_test, **kwargs) -> collections.Counter:
+    """Run every drawn case of a Hypothesis test and return what its cases counted (each test
+    counts its own cases, so that no test depends on which others ran before it)."""
+    counts = collections.Counter()
+    given_test(counts=counts, **kwargs)
+    return counts
+
+
 @settings(FUZZ, max_examples=N_VALID)
 @given(case=valid_scenario())
-def test_valid_files_load_save_and_build(case, workdir):
+def valid_file_loads_saves_and_builds(case, workdir, counts):
     doc, expected = case
-    d = _case_dir(workdir, "valid")
+    d = _case_dir(workdir, "valid", counts)
     path = d / "scenario.toml"
     path.write_text(dumps(doc), encoding="utf-8")
     sc = ps.load_scenario(path)
@@ -883,29 +890,44 @@ def test_valid_files_load_save_and_build(case, workdir):
     assert rc == 0 and err == "", err
     assert out.startswith(f"petalsim: wrote {saved}")
     assert ps.load_scenario(saved) == sc
-    if COUNTS["valid"] % BUILD_EVERY == 1:
+    if counts["valid"] % BUILD_EVERY == 1:
         check_model(sc)
-        COUNTS["built"] += 1
+        counts["built"] += 1
+
+
+def test_valid_files_load_save_and_build(workdir):
+    counts = cases_run(valid_file_loads_saves_and_builds, workdir=workdir)
+    assert counts["valid"] >= N_VALID and counts["built"] >= N_VALID // BUILD_EVERY, dict(counts)
+
+
+@settings(FUZZ, max_examples=N_BROKEN)
+@given(data=st.data())
+def broken_file_is_refused(category, data, workdir, counts):
+    check_broken(data.draw(broken_scenario(category)), workdir, counts)
 
 
 @pytest.mark.parametrize("category", CATEGORIES)
-@settings(FUZZ, max_examples=N_BROKEN)
+def test_broken_files_exit_2_with_one_line_naming_the_field(category, workdir):
+    counts = cases_run(broken_file_is_refused, category=category, workdir=workdir)
+    assert counts[f"broken: {category}"] >= N_BROKEN, dict(counts)
+
+
+@settings(FUZZ, max_examples=N_CONTRADICTING)
 @given(data=st.data())
-def test_broken_files_exit_2_with_one_line_naming_the_field(category, data, workdir):
-    check_broken(data.draw(broken_scenario(category)), workdir)
+def contradicting_file_is_refused(kind, data, workdir, counts):
+    check_broken(data.draw(broken_scenario(f"contradiction: {kind}")), workdir, counts)
 
 
 @pytest.mark.parametrize("kind", CONTRADICTIONS)
-@settings(FUZZ, max_examples=N_CONTRADICTING)
-@given(data=st.data())
-def test_contradicting_fields_exit_2_with_one_line_naming_the_field(kind, data, workdir):
-    check_broken(data.draw(broken_scenario(f"contradiction: {kind}")), workdir)
+def test_contradicting_fields_exit_2_with_one_line_naming_the_field(kind, workdir):
+    counts = cases_run(contradicting_file_is_refused, kind=kind, workdir=workdir)
+    assert counts[f"broken: contradiction: {kind}"] >= N_CONTRADICTING, dict(counts)
 
 
-def check_broken(case, workdir):
+def check_broken(case, workdir, counts):
     doc, category, field = case
-    d = _case_dir(workdir, "broken")
-    COUNTS[f"broken: {category}"] += 1
+    d = _case_dir(workdir, "broken", counts)
+    counts[f"broken: {category}"] += 1
     path = d / "scenario.toml"
     text = dumps(doc)
     path.write_text(text, encoding="utf-8")
@@ -960,17 +982,17 @@ def test_bug_name_outside_the_bmp_round_trips(tmp_path):
 
 @pytest.mark.parametrize("geometry", ["hub_radius = 0.01", "center_circumdiameter = 999.9"])
 def test_bug_validated_geometry_that_cannot_be_meshed(tmp_path, geometry):
+    """Refused at validation: exit 2, one line naming the field, nothing written."""
     path = tmp_path / "s.toml"
     path.write_text(f"[geometry]\n{geometry}\n[simulation]\nt_end = 0.002\n[output]\nvtu_every = 0\n"
                     "plots = false\n")
     out = tmp_path / "out"
-    rc, _, err = _cli(path, "--out", out)
-    # either rejected as input (exit 2, one line naming the field, nothing written) or it runs
-    if rc == 2:
-        assert len(err.splitlines()) == 1 and names(err, "geometry." + geometry.split()[0])
-        assert not out.exists()
-    else:
-        assert rc == 0, err
+    rc, stdout, err = _cli(path, "--out", out)
+    assert rc == 2 and stdout == "", err
+    assert len(err.splitlines()) == 1 and names(err, "geometry." + geometry.split()[0]), err
+    assert not out.exists()
+    with pytest.raises(ps.InputError, match=r"^geometry\." + geometry.split()[0]):
+        ps.load_scenario(path)
 
 
 @pytest.mark.parametrize("key", ["a\\rb", "a\\u2028b", "a\\u000bb"])
@@ -983,13 +1005,8 @@ def test_bug_unknown_key_with_a_line_break_is_one_line(tmp_path, key):
 
 
 def test_case_count():
-    """At least 2000 random files in all, >= 100 models built, every kind of break drawn."""
-    kinds = [f"broken: {c}" for c in CATEGORIES] + [f"broken: contradiction: {c}" for c in CONTRADICTIONS]
-    if COUNTS["valid"] == 0 or not all(COUNTS[k] for k in kinds):
-        pytest.skip("run the whole module: the fuzz tests did not all run")
-    print(f"\n{COUNTS['valid'] + COUNTS['broken']} scenario files: {COUNTS['valid']} valid "
-          f"({COUNTS['built']} built), {COUNTS['broken']} broken")
-    assert COUNTS["valid"] + COUNTS["broken"] >= 2000
-    assert COUNTS["built"] >= 100
-    for k in kinds:
-        assert COUNTS[k] >= (N_BROKEN if k.count(":") == 1 else N_CONTRADICTING), (k, dict(COUNTS))
+    """At least 2000 files in all, >= 100 models built, every kind of break drawn: the minimum
+    each fuzz test asserts of its own cases."""
+    assert len(CATEGORIES) == 8 and len(CONTRADICTIONS) == 19
+    assert N_VALID + len(CATEGORIES) * N_BROKEN + len(CONTRADICTIONS) * N_CONTRADICTING >= 2000
+    assert N_VALID // BUILD_EVERY >= 100

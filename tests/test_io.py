@@ -16,6 +16,7 @@ from petalsim.io.netcdf import ResultsWriter, open_results
 from petalsim.fdst.animation import MirrorAnimation
 from petalsim.fdst.plots import write_plots
 from petalsim.progress import ProgressBar, format_duration
+from waits import LineReader, stop, wait_exit
 
 SPEC = {
     "hinge_angle": (("petal",), "rad", "fold angle still to go"),
@@ -98,14 +99,15 @@ def test_results_readable_after_sigkill(tmp_path, delay):
     proc = subprocess.Popen([sys.executable, "-c", CHILD, str(tmp_path)], stdout=subprocess.PIPE,
                             text=True)
     try:
-        assert proc.stdout.readline().strip() == "ready"
+        LineReader(proc.stdout).wait_for(lambda ln: ln.strip() == "ready", "'ready' from the child")
         if delay:
             import time
             time.sleep(delay)
         proc.kill()                                  # SIGKILL: no handler, no cleanup
+        rc = wait_exit(proc)
     finally:
-        proc.wait()
-    assert proc.returncode == -9
+        stop([proc])
+    assert rc == -9
     ds = xr.open_dataset(tmp_path / "results.nc", engine="h5netcdf")
     n = ds.sizes["time"]
     assert n >= 21 and ds.attrs["status"] == "running"

@@ -14,6 +14,7 @@ from petalsim.solvers import NewtonOptions, factor_check, linalg, mkl_library, n
 from petalsim.solvers.generalized_alpha import GeneralizedAlpha, Integrator
 from petalsim.solvers._residual_numba import relative_residual, symmetric_upper
 from test_reproducible import COARSE, history
+from waits import STARTUP
 
 needs_pardiso = pytest.mark.skipif(not mkl_library.available(), reason="petalsim[pardiso] not installed")
 
@@ -504,5 +505,5 @@ def test_mkl_threads_do_not_spin_between_solves(user):
     code = ("import os; from petalsim.solvers import mkl_library; mkl_library.library(); "
             "print(os.environ['KMP_BLOCKTIME'])")
     out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True,
-                         check=True).stdout.strip()
+                         check=True, timeout=STARTUP).stdout.strip()
     assert out == (user if user is not None else mkl_library.BLOCKTIME_MS)

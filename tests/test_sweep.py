@@ -13,6 +13,7 @@ import pytest
 import petalsim as ps
 from petalsim.cli import main
 from petalsim.fdst.sweep import compute_metrics, load_sweep, run_point, settling_times
+from waits import RUN, STARTUP, LineReader, deadline, stop
 
 # a very coarse, very short elastic-hinge run (about a second each)
 TINY = {
@@ -51,7 +52,8 @@ def _free_port():
 
 @pytest.fixture(scope="module")
 def scheduler():
-    """A real `dask scheduler` and two `dask worker` processes (1 process x 1 thread each)."""
+    """A real `dask scheduler` and two `dask worker` processes (1 process x 1 thread each); each
+    wait for them is bounded (tests/waits.py)."""
     from distributed import Client
     port = _free_port()
     addr = f"tcp://127.0.0.1:{port}"
@@ -61,30 +63,17 @@ def scheduler():
                                   "--no-dashboard", "--no-show"],
                                  stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
         procs.append(sched)
-        for line in sched.stderr:                   # wait until it listens (no timeout)
-            if "Scheduler at" in line:
-                break
-        else:
-            pytest.fail("dask scheduler exited before listening")
+        LineReader(sched.stderr).wait_for(lambda ln: "Scheduler at" in ln, "'Scheduler at' from dask scheduler")
         for _ in range(2):
             procs.append(subprocess.Popen(["dask", "worker", addr, "--nworkers", "1", "--nthreads", "1",
                                            "--no-dashboard"],
                                           stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL))
-        with Client(addr) as client:
-            client.wait_for_workers(2)
+        with Client(addr, timeout=STARTUP) as client:
+            client.wait_for_workers(2, timeout=STARTUP)
             assert len(client.scheduler_info(n_workers=-1)["workers"]) == 2
         yield addr
     finally:
-        for p in reversed(procs):
-            p.terminate()
-        for p in reversed(procs):
-            try:
-                p.wait(60)
-            except subprocess.TimeoutExpired:
-                p.kill()
-                p.wait()
-        if procs and procs[0].stderr:
-            procs[0].stderr.close()
+        stop(procs)
 
 
 def _equal(a, b):
@@ -97,7 +86,8 @@ def test_cli_sweep_on_a_real_scheduler_equals_serial_runs(tmp_path, scheduler, c
     f = write_sweep(tmp_path / "s.toml", {"elastic.stiffness": [20.0, 40.0],
                                           "elastic.damping": ["15 N mm s/deg", 25.0]})
     out = tmp_path / "out"
-    assert main(["sweep", str(f), "--out", str(out), "--scheduler", scheduler]) == 0
+    with deadline(RUN, "the sweep"):
+        assert main(["sweep", str(f), "--out", str(out), "--scheduler", scheduler]) == 0
     text = capsys.readouterr().out
     assert "4/4 points completed" in text and "best points by q0_deformation_peak" in text
     ds = ps.open_results(out / "sweep.nc")
@@ -122,19 +112,22 @@ def test_cli_sweep_on_a_real_scheduler_equals_serial_runs(tmp_path, scheduler, c
 def test_resume_recomputes_only_the_missing_point(tmp_path, scheduler):
     f = write_sweep(tmp_path / "s.toml", {"elastic.stiffness": [20.0, 30.0, 40.0]})
     out = tmp_path / "out"
-    ds1 = ps.sweep(f, out, scheduler=scheduler)
+    with deadline(RUN, "the sweep"):
+        ds1 = ps.sweep(f, out, scheduler=scheduler)
     assert ds1.attrs["n_run"] == 3 and ds1.attrs["n_completed"] == 3
     ids = list(ds1["point_id"].values)
     killed = out / "runs" / ids[1]
     (killed / "results.nc").unlink()                    # as if killed while this point ran
     (killed / "point.json").unlink()
     stamps = {i: (out / "runs" / i / "results.nc").stat().st_mtime_ns for i in ids if i != ids[1]}
-    ds2 = ps.sweep(f, out, scheduler=scheduler)
+    with deadline(RUN, "the resumed sweep"):
+        ds2 = ps.sweep(f, out, scheduler=scheduler)
     assert ds2.attrs["n_run"] == 1 and ds2.attrs["n_skipped"] == 2
     assert {i: (out / "runs" / i / "results.nc").stat().st_mtime_ns for i in stamps} == stamps
     for m in ("q0_deformation_peak", "hinge_torque_peak"):
         assert _equal(ds2[m].values, ds1[m].values)
-    ds3 = ps.sweep(f, out, scheduler=scheduler)         # all done: nothing runs
+    with deadline(RUN, "the finished sweep"):
+        ds3 = ps.sweep(f, out, scheduler=scheduler)     # all done: nothing runs
     assert ds3.attrs["n_run"] == 0
 
 
@@ -143,7 +136,8 @@ def test_failed_points_are_recorded_and_do_not_stop_the_sweep(tmp_path, schedule
     f = write_sweep(tmp_path / "s.toml", {"simulation.dt": ["1 ms", "5 ms"],
                                           "simulation.t_end": ["0.02 s", "4 ms"]},
                     extra='metrics = ["q0_deformation_peak", "settling_time"]')
-    ds = ps.sweep(f, tmp_path / "out", scheduler=scheduler)
+    with deadline(RUN, "the sweep"):
+        ds = ps.sweep(f, tmp_path / "out", scheduler=scheduler)
     st = ds["status"].values
     assert st[1, 1] == "failed" and "simulation.dt" in ds["error"].values[1, 1]
     assert ds["point_id"].values[1, 1] == ""
@@ -167,22 +161,36 @@ def test_a_run_that_raises_is_a_failed_point(tmp_path, monkeypatch):
 def test_local_cluster_by_default(tmp_path):
     f = write_sweep(tmp_path / "s.toml", {"elastic.stiffness": {"start": 20, "stop": 40, "num": 2}},
                     extra='metrics = ["q0_deformation_peak"]\nrank = "q0_deformation_peak"')
-    ds = ps.sweep(f, tmp_path / "out", workers=1, progress=True)
+    with deadline(RUN, "the sweep on a local cluster"):
+        ds = ps.sweep(f, tmp_path / "out", workers=1, progress=True)
     assert list(ds["elastic.stiffness"].values) == [20.0, 40.0]
     assert (ds["status"].values == "completed").all()
     assert (tmp_path / "out" / "plots" / "q0_deformation_peak.png").exists()
 
 
-def test_random_draws_are_seeded(tmp_path):
-    d = {"base": "elastic-hinge", "random": {"n": 3, "seed": 7,
+def _random_sweep(seed, n=3):
+    return {"base": "elastic-hinge", "random": {"n": n, "seed": seed,
                                                "elastic.stiffness": {"uniform": ["20 N mm/deg", 40]},
                                                "elastic.damping": {"normal": [25, 1]}}}
-    a, b = load_sweep(d), load_sweep(d)
+
+
+def test_random_draws_are_seeded():
+    """The draws are NumPy's default_rng(seed) stream, the fields in the file's order: the same
+    seed draws the same values in any process, another seed other values."""
+    a, b, other = load_sweep(_random_sweep(7)), load_sweep(_random_sweep(7)), load_sweep(_random_sweep(8))
     assert a.dims == ("sample",) and len(a.points) == 3
     assert a.random_fields == b.random_fields
-    k = np.array(a.random_fields["elastic.stiffness"][0])
-    assert ((k >= 20) & (k <= 40)).all()
-    assert a.points[0].scenario.elastic.stiffness == pytest.approx(k[0] * 1e-3 * 180 / math.pi)
+    rng = np.random.default_rng(7)
+    k_ref, c_ref = rng.uniform(20.0, 40.0, 3), rng.normal(25.0, 1.0, 3)
+    k, k_unit = a.random_fields["elastic.stiffness"]
+    c, _ = a.random_fields["elastic.damping"]
+    np.testing.assert_array_equal(k, k_ref)
+    np.testing.assert_array_equal(c, c_ref)
+    assert k_unit == "N mm/deg"
+    for name in ("elastic.stiffness", "elastic.damping"):
+        assert np.all(np.asarray(other.random_fields[name][0]) != np.asarray(a.random_fields[name][0])), name
+    for i, p in enumerate(a.points):                    # each sample's scenario carries its draws (SI)
+        assert p.scenario.elastic.stiffness == pytest.approx(k_ref[i] * 1e-3 * 180 / math.pi, rel=1e-12)
 
 
 def test_settling_time_definition():
