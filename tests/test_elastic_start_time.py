@@ -10,9 +10,11 @@ dt 2 ms the release's first steps are near the limit of Newton's convergence wit
 factors, so the two runs' step counts could differ.)
 Center-fixed, and free-floating too: with every petal held and no external force nothing moves
 before the release in either configuration (the satellite included), so the delayed run starts
-its motion from the same state as the t = 0 run. Found: the shifted motions agree to ~1e-10 rad
-(the release ramp is evaluated at ``t - start_time``, whose round-off differs between the runs),
-with the same number of steps after the release (no step-size adaptivity kicks in).
+its motion from the same state as the t = 0 run. Found: the shifted motions agree to 3e-10 rad in
+the opening angle, 1e-7 rad/s in its rate and 1e-7 of the peak Q0 deformation (the release ramp
+is evaluated at ``t - start_time``, whose round-off differs between the runs), with the same
+number of steps after the release (no step-size adaptivity kicks in); the tolerances are ten
+times those.
 """
 from __future__ import annotations
 
@@ -69,7 +71,7 @@ def test_after_the_release_the_motion_is_the_t0_motion_shifted(runs):
     assert int(late.attrs["n_steps"]) - int(early.attrs["n_steps"]) == round(START / DT)
     opening = early.opening_angle.values
     assert opening[-1, 0] > 0.1                                      # A1 really opens (~0.14 rad)
-    np.testing.assert_allclose(late.opening_angle.values[after], opening, rtol=0, atol=1e-6)
+    np.testing.assert_allclose(late.opening_angle.values[after], opening, rtol=0, atol=3e-9)
     np.testing.assert_allclose(late.opening_rate.values[after], early.opening_rate.values, rtol=0, atol=1e-6)
     np.testing.assert_allclose(late.opening_angle.values[:, 1:], 0.0, rtol=0, atol=1e-9)   # held
     q0 = early.q0_deformation.values
