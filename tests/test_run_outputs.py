@@ -2,12 +2,13 @@
 (``surface_error_map`` over ``map_time``), the summary's aperture and frequency lines, and
 ``vtu/modes.vtu``, each checked against a computation of its own.
 
-The run: all eight petals open by a cycloidal servo over 2 deg in 40 ms on the center-fixed
+The run: all eight petals open by a cycloidal servo in 40 ms, A1 over 6 deg, A2 over 4 deg, the
+others over 2 deg (no mirror symmetry left: a map transposed or mirrored differs), on the center-fixed
 telescope (the hub is the ground, so the ideal mirror's frame is the world frame), a coarse mesh
 (4 x 1 elements per sub-mirror, 3 x 3 Gauss points), dt 4 ms to 80 ms, an output every step and
 a VTU frame every 5 outputs (20 ms), surface maps at 60 and 80 ms on a 64-pixel pupil, modes every
-40 ms. The petals are deployed from 28 ms on and ring after the servo stops, so the maps at 60 and
-80 ms differ (their RMS by a factor of ten). It is run once through ``petalsim run FILE --out
+40 ms. The petals are deployed from 32 ms on and ring after the servo stops, so the maps at 60 and
+80 ms differ (their RMS by a factor of two and a half). It is run once through ``petalsim run FILE --out
 DIR``; the mode shapes of that run's modal analyses are kept by a wrapper around the run's core.
 """
 from __future__ import annotations
@@ -27,7 +28,7 @@ import petalsim as ps
 import petalsim.fdst.run as fdst_run
 from petalsim.cli import main
 
-FOLD = math.radians(2.0)                 # fold angle of every petal [rad]
+FOLD = {"A1": math.radians(6.0), "A2": math.radians(4.0)}    # fold angles [rad], the others 2 deg
 T_END, DT, VTU_EVERY = 0.08, 0.004, 5
 MAP_TIMES = (0.06, 0.08)                 # [s], on VTU frames
 MESH = dict(center_n=4, center_n_radial=1, petal_n_circ=4, petal_n_radial=1, center_ratio=1.0,
@@ -38,7 +39,8 @@ ARCSEC = math.degrees(1.0) * 3600.0      # arcsec per rad
 def scenario():
     return ps.get_preset("all-petals").updated({
         "name": "deployed-outputs", "support": "center-fixed", "mesh": MESH,
-        "petals": {f"A{k}": {"drive": "servo", "fold_angle": FOLD} for k in range(1, 9)},
+        "petals": {f"A{k}": {"drive": "servo", "fold_angle": FOLD.get(f"A{k}", math.radians(2.0))}
+                   for k in range(1, 9)},
         "servo": {"law": "cycloidal", "duration": 0.04},
         "simulation": {"t_end": T_END, "dt": DT, "reproducible": True},
         "output": {"every": 1, "vtu_every": VTU_EVERY, "plots": False},
@@ -121,24 +123,48 @@ def test_surface_maps_at_the_map_times_on_the_pupil_grid(deployed_run):
         assert inside.sum() > 0.95 * ring.sum()          # the gaps between the shells are thin
 
 
+def _nodal_map(mesh, X, Y, focal_length):
+    """The nodes' normal errors interpolated linearly on the pixels ``(X, Y)`` over each
+    sub-mirror's quadrilaterals (two triangles each), NaN outside the shells."""
+    from matplotlib.tri import LinearTriInterpolator, Triangulation
+    error = _normal_error(mesh.points, focal_length)
+    quads, owner = mesh.cells_dict["quad"], mesh.cell_data["submirror"][0]
+    out = np.full(X.shape, np.nan)
+    for part in np.unique(owner):
+        nodes, corners = np.unique(quads[owner == part], return_inverse=True)
+        corners = corners.reshape(-1, 4)
+        tri = Triangulation(*mesh.points[nodes, :2].T, np.vstack([corners[:, [0, 1, 2]], corners[:, [0, 2, 3]]]))
+        values = np.ma.filled(LinearTriInterpolator(tri, error[nodes])(X, Y), np.nan)
+        out = np.where(np.isnan(out), values, out)
+    return out
+
+
 def test_surface_maps_are_the_normal_error_of_the_run_s_own_nodes(deployed_run):
-    """At each shell node of the VTU frame at a map time (the run's own coordinates: the hub is
-    the ground), the distance from the ideal paraboloid along its normal, computed here, equals
-    the map interpolated there, to 8% of its peak (found: 2.5%; the map interpolates the errors at
-    the Gauss points, not at the nodes). The maps at 60 and 80 ms differ by more than that."""
+    """From the VTU frame at each map time (the run's own coordinates; the hub is the ground, so
+    the world frame is the ideal mirror's), the nodes' distance from the ideal paraboloid along
+    its normal, computed here: at the nodes the map interpolates to it within 8% of its peak
+    (found: 2.5%), and over the pixels the nodes' linear interpolation differs from the map by
+    less than 25% RMS (found: 13%; the map interpolates the errors at the Gauss points, which see
+    the shells' bending between the nodes). A map transposed, mirrored, of the other time or of
+    the other sign fails one of them."""
     sc, out, ds, _, _ = deployed_run
+    f = sc.geometry.focal_length
     x = ds["pupil_x"].values
-    errors = []
+    X, Y = np.meshgrid(x, ds["pupil_y"].values)
     for k, t in enumerate(MAP_TIMES):
-        nodes = _frame_at(out, t).points
-        expected = _normal_error(nodes, sc.geometry.focal_length)
-        smap = RegularGridInterpolator((x, x), ds["surface_error_map"].values[k], bounds_error=False,
-                                       fill_value=np.nan)(nodes[:, [1, 0]])
-        ok = np.isfinite(smap)
-        assert ok.sum() >= 0.4 * len(nodes)              # those inside the pupil's pixel centres
-        np.testing.assert_allclose(smap[ok], expected[ok], rtol=0, atol=0.08 * np.abs(expected).max())
-        errors.append(expected)
-    assert np.abs(errors[1] - errors[0]).max() > 0.5 * np.abs(errors[1]).max()
+        mesh = _frame_at(out, t)
+        smap = ds["surface_error_map"].values[k]
+        expected = _normal_error(mesh.points, f)
+        at_nodes = RegularGridInterpolator((x, x), smap, bounds_error=False,
+                                           fill_value=np.nan)(mesh.points[:, [1, 0]])
+        ok = np.isfinite(at_nodes)
+        assert ok.sum() >= 0.4 * len(expected)           # those inside the pupil's pixel centres
+        np.testing.assert_allclose(at_nodes[ok], expected[ok], rtol=0, atol=0.08 * np.abs(expected).max())
+        nodal = _nodal_map(mesh, X, Y, f)
+        both = np.isfinite(nodal) & np.isfinite(smap)
+        assert both.sum() >= 0.95 * np.isfinite(smap).sum()
+        rms = np.sqrt(np.mean(nodal[both] ** 2))
+        assert np.sqrt(np.mean((smap[both] - nodal[both]) ** 2)) < 0.25 * rms, t
 
 
 def test_surface_maps_agree_with_the_time_series_at_their_time(deployed_run):
@@ -192,8 +218,9 @@ def test_summary_aperture_lines_are_the_results(deployed_run):
 
 
 def test_summary_frequency_line_is_the_last_modal_analysis(deployed_run, tmp_path):
-    """The lowest frequency of the last analysis (center-fixed: no rigid-body modes) against
-    results.nc (4 digits), and against ``petalsim modes --deployed`` (the stress-free mirror at
+    """The lowest frequency of the last analysis (center-fixed: no rigid-body modes) as results.nc
+    holds it, printed with 4 significant digits (those of the folded start's analysis differ in
+    the last), and against ``petalsim modes --deployed`` (the stress-free mirror at
     rest, while the run's petals ring at 80 ms): 0.2% (found: 0.02%)."""
     sc, out, ds, stdout, _ = deployed_run
     line = _line(stdout, "lowest elastic frequency")
@@ -202,7 +229,7 @@ def test_summary_frequency_line_is_the_last_modal_analysis(deployed_run, tmp_pat
     np.testing.assert_allclose(ds["time_modes"].values, [0.0, 0.04, 0.08], rtol=0, atol=1e-12)
     assert float(m[2]) == pytest.approx(T_END, rel=1e-12)
     lowest = float(ds["frequency"].values[-1].min())
-    assert float(m[1]) == pytest.approx(lowest, rel=5e-4)
+    assert m[1] == f"{lowest:.4g}"
     modes_out = tmp_path / "modes"
     with contextlib.redirect_stdout(io.StringIO()):
         assert main(["modes", str(out / "scenario.toml"), "--deployed", "--count", "4",
