@@ -168,8 +168,8 @@ def test_surface_maps_are_the_normal_error_of_the_run_s_own_nodes(deployed_run):
 
 
 def test_surface_maps_agree_with_the_time_series_at_their_time(deployed_run):
-    """The map's pixel RMS against ``surface_rms_total`` and, with W = 2 e_n sqrt(1 + r^2/4f^2)
-    and a least-squares plane removed on the pixels, against ``wavefront_rms`` (both integrated
+    """The map's pixel RMS against ``surface_rms_total`` and, with the on-axis OPD 2 e_n cos(alpha)
+    (tan alpha = r / 2f) and a least-squares plane removed on the pixels, against ``wavefront_rms`` (both integrated
     at the Gauss points): 5% (found: 1.5%)."""
     sc, _, ds, _, _ = deployed_run
     f = sc.geometry.focal_length
@@ -179,7 +179,7 @@ def test_surface_maps_agree_with_the_time_series_at_their_time(deployed_run):
         m = ds["surface_error_map"].values[k]
         ok = np.isfinite(m)
         assert float(np.sqrt(np.mean(m[ok] ** 2))) == pytest.approx(float(ds["surface_rms_total"][i]), rel=0.05)
-        w = 2.0 * m[ok] * np.sqrt(1.0 + (X[ok] ** 2 + Y[ok] ** 2) / (4.0 * f ** 2))
+        w = 2.0 * m[ok] / np.sqrt(1.0 + (X[ok] ** 2 + Y[ok] ** 2) / (4.0 * f ** 2))    # on-axis OPD
         G = np.column_stack([np.ones(ok.sum()), X[ok], Y[ok]])
         residual = w - G @ np.linalg.lstsq(G, w, rcond=None)[0]
         assert float(np.sqrt(np.mean(residual ** 2))) == pytest.approx(float(ds["wavefront_rms"][i]), rel=0.05)
