@@ -45,7 +45,8 @@ def test_plate_converges_and_is_softer_than_the_curved_shell():
 def test_method_comparison_runs_every_method(tmp_path):
     sc = ps.get_preset("method-comparison").updated({
         "simulation": {"t_end": 0.04, "dt": 1e-3}, "output": {"every": 5, "vtu_every": 0, "plots": False},
-        "mesh": {"center_n": 4, "center_n_radial": 3, "petal_n_radial": 3, "petal_n_circ": 4}})
+        "mesh": {"center_n": 4, "center_n_radial": 3, "petal_n_radial": 3, "petal_n_circ": 4,
+                 "center_grading": 1.3 ** 3, "petal_grading": 1.3 ** 3}})     # steps growing by 1.3
     runs = compare(sc, out=tmp_path)
     assert set(runs) == {"ancf-shell", "ancf-plate", "hcm"}
     q = {m: np.abs(ds["q0_deformation"].values[:, 0]).max() for m, ds in runs.items()}

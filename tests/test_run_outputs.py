@@ -31,8 +31,8 @@ from petalsim.cli import main
 FOLD = {"A1": math.radians(6.0), "A2": math.radians(4.0)}    # fold angles [rad], the others 2 deg
 T_END, DT, VTU_EVERY = 0.08, 0.004, 5
 MAP_TIMES = (0.06, 0.08)                 # [s], on VTU frames
-MESH = dict(center_n=4, center_n_radial=1, petal_n_circ=4, petal_n_radial=1, center_ratio=1.0,
-            petal_ratio=1.0, quadrature=3)
+MESH = dict(center_n=4, center_n_radial=1, petal_n_circ=4, petal_n_radial=1, center_grading=1.0,
+            petal_grading=1.0, quadrature=3)
 ARCSEC = math.degrees(1.0) * 3600.0      # arcsec per rad
 
 

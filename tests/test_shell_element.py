@@ -174,7 +174,7 @@ def test_three_point_rule_on_the_default_petal_mesh():
     sc = ps.Scenario()
     g = sc.geometry
     mesh = fmesh.paraboloid_petal(g.focal_length, 0.5 * g.center_circumdiameter, g.aperture_radius,
-                                  6, 8, 0, 1.3)
+                                  6, 8, 0, 1.3 ** 6)
     lam = build_laminate(sc)
     f = {n: _free_frequencies(KirchhoffShell(mesh, lam, quadrature=n, stabilization=0.1), 16)
          for n in (2, 3, 6)}

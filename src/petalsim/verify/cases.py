@@ -158,7 +158,7 @@ def patch_charts(focal_length: float = 1.0) -> dict:
     (a petal), kites (the octagon cut in four) and the center O-grid's trapezoids."""
     shapes = {"trapezoid": fmesh.paraboloid_petal(focal_length, 0.175, 0.5, 2, 2),
               "kite": fmesh.paraboloid_octagon(focal_length, 0.175, 2),
-              "ring": fmesh.paraboloid_octagon_ring(focal_length, 0.175, 0.03, 2, 2, 1.5)}
+              "ring": fmesh.paraboloid_octagon_ring(focal_length, 0.175, 0.03, 2, 2, 1.5 ** 2)}
     out = {}
     for name, m in shapes.items():
         for surf, tag in ((_plane, "flat"), (meshes.paraboloid_surface(focal_length), "curved")):
