@@ -1,4 +1,4 @@
-"""The ``petalsim`` command line: a thin layer over the library.
+"""The ``petalsim`` command line: a thin layer over the library (one parser per subcommand).
 
     petalsim verify [--json FILE] [--telescope]   verification cases and mesh convergence
     petalsim presets                  list the built-in scenarios, one line each, name first

@@ -1,4 +1,4 @@
-"""Laminates: ply stacks, A/B/D stiffness, mass moments, ply-wise strain/stress and Tsai-Wu.
+"""Laminates: ply stacks, A/B/D stiffness, mass moments, ply-wise strain/stress and Tsai-Wu (one concept, the laminate, with its recovery).
 
 Workflow::
 

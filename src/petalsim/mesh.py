@@ -1,4 +1,4 @@
-"""Shell meshes of 4-node quadrilaterals on a parametrized surface, with node sets.
+"""Shell meshes of 4-node quadrilaterals on a parametrized surface, with node sets (one class and its generators).
 
 A :class:`ShellMesh` describes the *reference* (stress-free) mid-surface of a shell by a
 material chart: each node has chart coordinates ``chart[i] = (u, v)``, its position

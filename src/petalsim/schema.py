@@ -1,4 +1,4 @@
-"""Typed, unit-aware configuration schemas: fields, units, checks and the TOML round trip.
+"""Typed, unit-aware configuration schemas: fields, units, checks and the TOML round trip (one mechanism; long for its checks' messages).
 
 A schema is a tree of frozen dataclasses whose fields are declared with :func:`param`: the field's
 type, default, display unit, constraint and doc string are the single source for parsing,

@@ -1,5 +1,5 @@
 """Numba kernel of the ANCF thin shell: forces (elastic + Kelvin-Voigt damping), tangent and
-CSR scatter in one pass over the elements.
+CSR scatter in one pass over the elements (one compiled pass: its helpers must live in one module).
 
 The algebra of :func:`petalsim.elements.shell_numpy.element_forces`, as loops on
 small fixed-size arrays that stay in cache. Per element:

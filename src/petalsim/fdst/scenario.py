@@ -1,4 +1,4 @@
-"""The F-DST scenario: every run parameter of the telescope, with units, defaults and checks.
+"""The F-DST scenario: every run parameter of the telescope, with units, defaults and checks (one schema; long for its documented fields).
 
 Workflow::
 

@@ -1,4 +1,4 @@
-"""Verification cases of the ANCF thin-shell element against references no one here wrote.
+"""Verification cases of the ANCF thin-shell element against references no one here wrote (one function per published case).
 
 Each case is a function returning a list of :class:`Check` (computed value, reference, relative
 error, tolerance). ``petalsim verify`` runs them all and the test suite asserts them, so the

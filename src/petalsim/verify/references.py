@@ -1,4 +1,4 @@
-"""Published reference values for verifying petalsim's shell elements and solvers.
+"""Published reference values for verifying petalsim's shell elements and solvers (data tables with their provenance).
 
 Every entry carries a ``source`` string citing the publication it comes from and, where the
 numbers were read from a secondary transcription rather than from the paper itself, a
